@@ -32,6 +32,8 @@ class Numerics:
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
     above 100 cg_tol (the iteration limit was reached before convergence).
+    cg_precond: 'jacobi' (default; diag(A) of eq 24) or 'none'. cg_warm_start: start CG from the
+    previous step's pressure (default) instead of zero (benchmarks/bench_ppe.py measures both).
     viscous_form: the viscous term of eq (21). 'hybrid' (default): the central pair form of eq (14)
     (operators.vector_laplacian_central) for every particle that is solid or has a solid neighbour,
     eq (15) per component (operators.vector_laplacian) for the rest of the fluid. The central form
@@ -58,6 +60,8 @@ class Numerics:
     cg_maxiter: int = 1000
     count_cg: bool = False
     cg_fail: bool = False
+    cg_precond: str = "jacobi"
+    cg_warm_start: bool = True
     viscous_form: str = "hybrid"
     rigid_pairs: str = "exclude"
     skin: float = 0.6
@@ -70,6 +74,7 @@ class Numerics:
         check_choice("interpolation", self.interpolation, ("whm", "wam"))
         check_choice("density", self.density, ("interpolated", "phase"))
         check_choice("viscous_dt", self.viscous_dt, ("all", "fluid"))
+        check_choice("cg_precond", self.cg_precond, ("jacobi", "none"))
         check_choice("viscous_form", self.viscous_form, ("hybrid", "central", "component"))
         check_choice("rigid_pairs", self.rigid_pairs, ("exclude", "include"))
         check_range("dt_max", self.dt_max, 0.0, math.inf, low_open=True)

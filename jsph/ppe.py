@@ -58,8 +58,9 @@ def ppe_rhs(div_u, dt, psi, a, active):
     return jnp.where(active, b - mean, 0.0)
 
 
-def solve_pressure(pairs: Pairs, weights, active, b, p0, tol, maxiter):
-    """Solve A p = b with preconditioned CG from ``p0``; returns (p, relative residual).
+def solve_pressure(pairs: Pairs, weights, active, b, p0, tol, maxiter, jacobi: bool = True):
+    """Solve A p = b with CG from ``p0``, Jacobi-preconditioned unless ``jacobi`` is False;
+    returns (p, relative residual).
 
     The pressure is returned with zero mean over the active particles (the level is arbitrary).
     """
@@ -73,7 +74,8 @@ def solve_pressure(pairs: Pairs, weights, active, b, p0, tol, maxiter):
         return x / diag
 
     p0 = jnp.where(active, p0, 0.0)
-    p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter, M=precond)
+    p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter,
+              M=precond if jacobi else None)
     nact = jnp.maximum(jnp.sum(active), 1)
     p = jnp.where(active, p - jnp.sum(jnp.where(active, p, 0.0)) / nact, 0.0)
     res = jax.lax.stop_gradient(b - matvec(p))
@@ -82,13 +84,13 @@ def solve_pressure(pairs: Pairs, weights, active, b, p0, tol, maxiter):
     return p, rel
 
 
-def count_cg_iterations(pairs: Pairs, weights, active, b, p0, tol, maxiter):
+def count_cg_iterations(pairs: Pairs, weights, active, b, p0, tol, maxiter, jacobi: bool = True):
     """Iterations the preconditioned CG of :func:`solve_pressure` takes (diagnostics, benchmarks).
 
     ``jax.scipy.sparse.linalg.cg`` does not report its iteration count; this replica of its
     algorithm (same stopping rule |r| <= tol |b|) counts them. Not used in the time step.
     """
-    diag = ppe_diagonal(pairs, weights, active)
+    diag = ppe_diagonal(pairs, weights, active) if jacobi else jnp.ones_like(b)
 
     def matvec(x):
         return ppe_apply(pairs, weights, active, x)

@@ -8,6 +8,8 @@ dict summary. Only this module (and ``jsph.cli``) touch files; the step function
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import json
 import logging
 import os
@@ -50,6 +52,38 @@ def make_advance(stepper, n_steps: int):
         return jax.lax.scan(f, (state, nbrs), None, length=n_steps)
 
     return jax.jit(advance)
+
+
+class _CaseKey:
+    """Hashable stand-in for a Case: equal when every array and static field is equal (the step
+    functions close over them as constants, so that is what decides whether a compiled program
+    can be reused)."""
+
+    def __init__(self, case: Case):
+        self.case = case
+        hsh = hashlib.sha256()
+        for name in ("positions", "velocities", "kind", "body", "wall_velocity", "box"):
+            a = np.ascontiguousarray(getattr(case, name))
+            hsh.update(f"{name}{a.dtype}{a.shape}".encode())
+            hsh.update(a.tobytes())
+        hsh.update(repr((case.name, tuple(case.periodic), float(case.dp), int(case.n_bodies))
+                        ).encode())
+        self.digest = hsh.hexdigest()
+
+    def __hash__(self):
+        return hash(self.digest)
+
+    def __eq__(self, other):
+        return isinstance(other, _CaseKey) and other.digest == self.digest
+
+
+@functools.lru_cache(maxsize=4)
+def _stepper_and_advance(key: _CaseKey, numerics: Numerics, steps_per_chunk: int):
+    """The stepper and compiled chunk of the last few (case, numerics, chunk) combinations, so a
+    second ``run_case`` of the same problem in one process (a notebook re-run, a resume, a loop
+    over output folders) reuses the compiled program instead of tracing and compiling it again."""
+    stepper = make_stepper(key.case, numerics)
+    return stepper, make_advance(stepper, steps_per_chunk)
 
 
 def frozen_diagnostics(state: State) -> Diagnostics:
@@ -116,8 +150,7 @@ def run_case(
     config.setdefault("t_end", t_end)
     config.setdefault("precision", "float64" if jax.config.jax_enable_x64 else "float32")
 
-    stepper = make_stepper(case, numerics)
-    advance = make_advance(stepper, steps_per_chunk)
+    stepper, advance = _stepper_and_advance(_CaseKey(case), numerics, int(steps_per_chunk))
 
     if resume and os.path.exists(ckpt) and os.path.exists(h5):
         arr = io.load_checkpoint(ckpt)

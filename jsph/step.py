@@ -263,13 +263,16 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         # --- eq (24): pressure Poisson equation, zero-gradient walls, warm start
         w = ppe.ppe_weights(pairs, psi, rho_plus, active)
         b = ppe.ppe_rhs(div_plus, dt, psi, a, active)
+        p_start = state.p if numerics.cg_warm_start else jnp.zeros_like(state.p)
+        jacobi = numerics.cg_precond == "jacobi"
         p, res = ppe.solve_pressure(
-            pairs, w, active, b, state.p, numerics.cg_tol, numerics.cg_maxiter
+            pairs, w, active, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=jacobi
         )
         if numerics.count_cg:
             cg_its = ppe.count_cg_iterations(
                 pairs, jax.lax.stop_gradient(w), active, jax.lax.stop_gradient(b),
-                jax.lax.stop_gradient(state.p), numerics.cg_tol, numerics.cg_maxiter)
+                jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
+                jacobi=jacobi)
         else:
             cg_its = jnp.asarray(-1)
         # --- eq (25): corrector

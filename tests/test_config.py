@@ -23,6 +23,7 @@ PER_WALL = {"left": "periodic", "right": "periodic", "bottom": "wall", "top": "w
         ({"interpolation": "mean"}, r"interpolation = 'mean' is not allowed"),
         ({"cg_tol": -1.0}, r"cg_tol"),
         ({"zeta": "big"}, r"zeta must be a number"),
+        ({"cg_precond": "ilu"}, r"cg_precond = 'ilu' is not allowed"),
     ],
 )
 def test_numerics_validation(kwargs, message):

@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jsph.calibrate import fit_scalar, set_param, trajectory_fn
+from jsph.calibrate import calibrate_repulsion, fit_scalar, min_gap_fn, set_param, trajectory_fn
 from jsph.cases.box import build_box
 from jsph.config import Numerics
 
@@ -74,3 +74,32 @@ def test_twin_experiment_recovers_viscosity_ratio():
     assert len(hist) <= 50
     assert abs(v - 3.0) / 3.0 < 0.02, (v, hist[-3:])
     assert np.isfinite(hist[-1]["loss"])
+
+
+def _approaching_pair():
+    """A heavy disc (D 2.5) settling onto a lighter one (D 1.2) 2.4 dp below it: the closest
+    approach comes after about 25 steps, earlier and wider with larger c_r (measured min gaps:
+    0.04 dp at c_r = 10, 0.61 dp at 100, 1.1 dp at 1000; the discs overlap at c_r = 1)."""
+    two = ({"shape": "disc", "center": (2.0, 2.0), "radius": 0.5, "V": 100.0, "D": 1.2},
+           {"shape": "disc", "center": (2.02, 3.4), "radius": 0.5, "V": 100.0, "D": 2.5})
+    return build_box("crcal", 4.0, 5.0, 1 / 6, 39.1, WALLS, gravity=(0.0, -1.0), bodies=two,
+                     repulsion=4.0)
+
+
+def test_repulsion_calibrated_to_a_target_minimum_gap():
+    """calibrate_repulsion finds c_r whose closest approach is half a particle spacing; an
+    independent forward run at that c_r confirms the gap (Newton in log c_r, forward-mode slope)."""
+    case = _approaching_pair()
+    dp = case.dp
+    target = 0.5 * dp
+    c_newton, hist = calibrate_repulsion(case, target, 30, init=4.0, tol=1e-3, steps=8)
+    assert len(hist) <= 8
+    # the Newton loop stops once |gap - target| <= 1e-3 target
+    assert abs(hist[-1]["gap"] - target) <= 1e-3 * target, hist
+    stepper, f = min_gap_fn(case, Numerics(), 30, checkpoint=False)
+    nbrs = stepper.allocate()
+    s0 = jax.jit(stepper.init)(case.params, nbrs)
+    gap = float(jax.jit(f)(c_newton, s0, nbrs, case.params))
+    assert abs(gap - target) <= 1e-3 * target, (c_newton, gap / dp)
+    # the measured bracket: gap(10) = 0.04 dp < target < gap(100) = 0.61 dp, gap grows with c_r
+    assert 10.0 < c_newton < 100.0, c_newton

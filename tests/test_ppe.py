@@ -152,6 +152,21 @@ def test_cg_solution_residual(channel):
     assert np.abs(p - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
+def test_unpreconditioned_cg_reaches_the_same_solution(channel):
+    """Numerics(cg_precond='none') solves the same system: with both solves at |r| <= 1e-10 |b|
+    and kappa = 24 (test above) the two solutions differ by at most about 2 kappa 1e-10 = 5e-9
+    of |p|; 1e-8 allows for rounding."""
+    rng = np.random.default_rng(5)
+    b = ppe.ppe_rhs(jnp.asarray(rng.standard_normal(channel.case.n)), 1e-3, channel.psi,
+                    channel.a, channel.active)
+    z = jnp.zeros(channel.case.n)
+    p1, r1 = ppe.solve_pressure(channel.pairs, channel.weights, channel.active, b, z, 1e-10, 1000)
+    p2, r2 = ppe.solve_pressure(channel.pairs, channel.weights, channel.active, b, z, 1e-10, 1000,
+                                jacobi=False)
+    assert float(r1) <= 1e-10 and float(r2) <= 1e-10
+    assert float(jnp.abs(p1 - p2).max()) <= 1e-8 * float(jnp.abs(p1).max())
+
+
 def test_cg_warm_start_from_solution(channel):
     rng = np.random.default_rng(4)
     b = ppe.ppe_rhs(jnp.asarray(rng.standard_normal(channel.case.n)), 1e-3, channel.psi,

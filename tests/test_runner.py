@@ -152,3 +152,31 @@ def test_cg_iteration_limit_warns_or_fails(tmp_path, caplog):
     with pytest.raises(SimulationError, match="cg_fail is set"):
         run_case(case, Numerics(cg_maxiter=1, cg_fail=True), tmp_path / "fail",
                  steps_per_chunk=2, quiet=True)
+
+
+def test_second_run_of_the_same_problem_does_not_recompile(tmp_path):
+    """A run of many chunks compiles its chunk once, and a second run_case of an equal case (built
+    again from its builder, as a notebook re-run does) compiles nothing: the counter is JAX's own
+    backend-compile event, so eager ops, neighbour-list allocation and the chunk all count."""
+    import jax
+    from jax._src.dispatch import BACKEND_COMPILE_EVENT
+
+    compiles = []
+
+    def listen(event, duration, **kw):
+        if event == BACKEND_COMPILE_EVENT:
+            compiles.append(duration)
+
+    jax.monitoring.register_event_duration_secs_listener(listen)
+    try:
+        run_case(poiseuille(resolution=10, t_end=0.05), Numerics(), tmp_path / "a",
+                 steps_per_chunk=4, quiet=True)
+        first = len(compiles)
+        _, summary = run_case(poiseuille(resolution=10, t_end=0.05), Numerics(), tmp_path / "b",
+                              steps_per_chunk=4, quiet=True)
+        second = len(compiles) - first
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listen)
+    assert summary["steps"] >= 3 * 4  # several chunks, so a per-chunk recompile would show
+    assert first > 0  # the listener sees compilations at all
+    assert second == 0, f"{second} compilations in the second run"
