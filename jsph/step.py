@@ -189,10 +189,23 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             dt = jnp.where(acc > 0, jnp.minimum(dt, gamma * jnp.sqrt(h / jnp.where(acc > 0, acc, 1.0))), dt)
         return jnp.minimum(dt, numerics.dt_max), u_max
 
-    def init(params: Params, nbrs=None) -> State:
-        """Initial state; pass ``nbrs`` (from ``allocate()``) to call it inside ``jit``/``grad``."""
+    def init(params: Params, nbrs=None, body_shift=None) -> State:
+        """Initial state; pass ``nbrs`` (from ``allocate()``) to call it inside ``jit``/``grad``.
+
+        ``body_shift`` (B, 2), optional: move every body's particles by that much before the
+        state is built (differentiable: gradients with respect to the initial body positions).
+        Keep it well below the neighbour-list skin, or allocate ``nbrs`` at the moved positions.
+        """
         r = jnp.asarray(case.positions)
         u = jnp.asarray(case.velocities)
+        if body_shift is not None:
+            if not nb:
+                raise ValueError("body_shift given but the case has no bodies")
+            shift = jnp.asarray(body_shift, r.dtype)
+            if shift.shape != (nb, 2):
+                raise ValueError(f"body_shift must have shape ({nb}, 2), got {shift.shape}")
+            bsafe = jnp.minimum(body, nb - 1)
+            r = r + jnp.where((body < nb)[:, None], shift[bsafe], 0.0)
         if nbrs is None:
             nbrs = allocate_at(r)
         pairs = geometry(r, nbrs)
@@ -203,6 +216,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             ref = jnp.asarray(
                 np.stack([case.positions[case.body == b][0] for b in range(nb)])
             ).astype(dtype)
+            if body_shift is not None:
+                ref = ref + shift
             bx = rigid.body_centroids(r, psi, body, nb, ref, displacement)
             u, bu, bo = rigid.apply_rigidity(r, u, psi, kind, body, nb, bx, displacement)
         else:

@@ -8,6 +8,7 @@ import numpy as np
 from jsph.calibrate import calibrate_repulsion, fit_scalar, min_gap_fn, set_param, trajectory_fn
 from jsph.cases.box import build_box
 from jsph.config import Numerics
+from jsph.step import make_rollout, make_stepper
 
 WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
 
@@ -103,3 +104,39 @@ def test_repulsion_calibrated_to_a_target_minimum_gap():
     assert abs(gap - target) <= 1e-3 * target, (c_newton, gap / dp)
     # the measured bracket: gap(10) = 0.04 dp < target < gap(100) = 0.61 dp, gap grows with c_r
     assert 10.0 < c_newton < 100.0, c_newton
+
+
+def test_gradient_wrt_initial_position_and_density_ratio_matches_finite_differences():
+    """d/d(initial x offset, D) of the disc's final horizontal position and settling velocity,
+    for a disc released 3 dp from the left wall (the wall makes the trajectory depend on where it
+    starts): reverse mode against central differences (float64).
+
+    The time step is held fixed (dt_max below the eq-18 step) and CG is solved to 1e-10: with the
+    adaptive step the run time depends on max|u|, whose CG-tolerance-level noise makes the loss
+    jump by about 1e-5 between nearby D (measured), which central differences cannot resolve to
+    1e-3 although the AD derivative of the piecewise-smooth map is well defined."""
+    disc = ({"shape": "disc", "center": (1.0, 3.0), "radius": 0.5, "V": 100.0, "D": 1.5},)
+    case = build_box("grad_x0", 4.0, 5.0, 1 / 6, 39.1, WALLS, gravity=(0.0, -1.0), bodies=disc)
+    stepper = make_stepper(case, Numerics(dt_max=0.03, cg_tol=1e-10))  # eq-18 step here: ~0.05
+    nbrs = stepper.allocate()
+    rollout = make_rollout(stepper, 15)
+
+    def loss(theta):  # theta = (x offset of the disc, density ratio D)
+        params = set_param(case.params, "density_ratio", theta[1])
+        shift = jnp.stack([theta[0], jnp.zeros_like(theta[0])])[None, :]
+        s0 = stepper.init(params, nbrs, body_shift=shift)
+        (s, _), _ = rollout(s0, nbrs, params)
+        return 10.0 * s.body_x[0, 0] + s.body_u[0, 1]
+
+    theta0 = jnp.asarray([0.0, 1.5])
+    g = np.asarray(jax.jit(jax.grad(loss))(theta0))
+    f = jax.jit(loss)
+    # x: 1e-4 = 6e-4 dp, far inside the skin, so the neighbour list stays valid; D: 1e-3
+    for k, eps in enumerate((1e-4, 1e-3)):
+        e = jnp.zeros(2).at[k].set(eps)
+        fd = float((f(theta0 + e) - f(theta0 - e)) / (2 * eps))
+        # central differences: O(eps^2) truncation; 1e-3 relative as for V and c_r above
+        assert abs(g[k] - fd) <= 1e-3 * abs(fd), (k, g[k], fd)
+    # moving the start moves the end by about as much (d x_end / d x_0 ~ 1)
+    assert 5.0 < g[0] < 15.0, g
+    assert g[1] < 0  # a heavier disc falls faster

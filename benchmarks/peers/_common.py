@@ -1,0 +1,101 @@
+"""Shared, numpy-only helpers for the peer benchmark drivers (run in three different venvs).
+
+The analytic start-up series is taken from jsph's own ``jsph/analytic.py``, loaded by file path so
+that the peer venvs (which do not have jsph installed) evaluate exactly the same reference.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import platform
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+
+# Reference problem (all three codes): channel height H = 1 between no-slip walls y = 0 and y = H,
+# periodic in x, kinematic viscosity nu = 1, body force F = 8 along x, density 1.
+# Steady centreline speed F H^2 / (8 nu) = 1, so Re = U H / nu = 1; time unit H^2 / nu.
+HEIGHT, FORCE, NU = 1.0, 8.0, 1.0
+
+
+def _analytic():
+    path = os.path.join(REPO, "jsph", "analytic.py")
+    spec = importlib.util.spec_from_file_location("_jsph_analytic", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_AN = _analytic()
+
+
+def exact_u(y, t):
+    return _AN.poiseuille_startup(y, t, HEIGHT, FORCE, NU, n_terms=200)
+
+
+def l2_error(y, ux, t):
+    """L2 of u_x over fluid particles against the analytic profile at each particle's y (y measured
+    from the bottom wall), divided by the peak analytic velocity at time t.
+    Also returns linf and the peak."""
+    import numpy as np
+
+    y = np.asarray(y, dtype=float)
+    ux = np.asarray(ux, dtype=float)
+    ua = exact_u(y, t)
+    peak = float(np.max(np.abs(exact_u(np.linspace(0.0, HEIGHT, 4001), t))))
+    err = ux - ua
+    return dict(l2=float(np.sqrt(np.mean(err**2)) / peak),
+                linf=float(np.max(np.abs(err)) / peak), peak_analytic=peak)
+
+
+def loadavg():
+    return list(os.getloadavg())
+
+
+def machine():
+    return dict(platform=platform.platform(), machine=platform.machine(),
+                processor=platform.processor(), cpu_count=os.cpu_count(),
+                cpu_affinity=len(os.sched_getaffinity(0)), python=sys.version.split()[0],
+                executable=sys.executable, nice=os.nice(0),
+                omp_num_threads=os.environ.get("OMP_NUM_THREADS"),
+                xla_flags=os.environ.get("XLA_FLAGS", ""))
+
+
+def versions(names):
+    from importlib import metadata
+
+    out = {}
+    for n in names:
+        try:
+            out[n] = metadata.version(n)
+        except metadata.PackageNotFoundError:
+            out[n] = None
+    return out
+
+
+def emit(record, out_path):
+    """Print the JSON fragment and write it to out_path (if given)."""
+    text = json.dumps(record, indent=2)
+    print("JSON-RESULT " + json.dumps(record))
+    if out_path:
+        os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
+        with open(out_path, "w") as f:
+            f.write(text)
+
+
+class Timer:
+    """Wall-clock timer that records the load averages just before and just after."""
+
+    def __enter__(self):
+        self.load_before = loadavg()
+        self.t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.seconds = time.perf_counter() - self.t0
+        self.load_after = loadavg()
+        return False

@@ -1,0 +1,237 @@
+"""Side-by-side time-to-solution of jsph, jax-sph 0.1.0 and PySPH on plane Poiseuille start-up.
+
+Runs each driver (run_jsph.py, run_jaxsph.py, run_pysph.py) in its own virtual environment, one
+after the other (never concurrently), under ``nice -n 15``, for the chosen resolutions (particles
+across H = 1), collects their JSON fragments and writes
+benchmarks/results/peers_cpu2core.json (machine, package versions of every venv, precision, every
+run record, ratios) and prints a table.
+
+Ratios (``ratios`` in the JSON):
+* ``same_resolution``: peer wall seconds / jsph wall seconds at the same resolution and end time,
+  with both errors listed (the resolutions are matched, the errors are whatever came out);
+* ``same_error``: peer wall seconds / the jsph wall seconds interpolated (log-log, piecewise
+  linear in log error vs log time over the measured jsph runs) to the peer's error; null when the
+  peer's error lies outside the jsph error range measured.
+
+Usage:
+  python benchmarks/peers/compare.py                       # resolutions 20,30,40, t_end 0.2
+  python benchmarks/peers/compare.py --resolutions 20 --only jsph,scan --out /tmp/x.json
+  python benchmarks/peers/compare.py --table-from benchmarks/results/peers_cpu2core.json
+Set-up of the venvs: benchmarks/peers/setup_peers.sh.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+PEERS = os.environ.get("PEERS_DIR", "/work/peers")
+VENVS = {
+    "jsph": os.environ.get("JSPH_VENV", "/work/venv"),
+    "jax-sph": os.path.join(PEERS, "venv-jaxsph"),
+    "pysph": os.path.join(PEERS, "venv-pysph"),
+}
+
+# (label, code, script, extra args, env, largest resolution run (None: all))
+VARIANTS = [
+    ("jsph", "jsph", "run_jsph.py", [], {}, None),
+    ("jax-sph (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python"], {}, None),
+    ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
+    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
+    ("pysph SISPH serial", "pysph", "run_pysph.py", ["--scheme", "sisph"], {}, None),
+    # PySPH with OpenMP (2 threads) on this shared, overloaded 2-core machine (load 6-7) was
+    # 3-30x slower than serial and erratic (TVF R = 20: 4.9 s in one run, 42 s in the next;
+    # serial 1.5-1.6 s), so the OpenMP variants run only up to --omp-max (default 20)
+    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, "omp_max"),
+    ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, "omp_max"),
+]
+
+
+def py(code):
+    return os.path.join(VENVS[code], "bin", "python")
+
+
+def freeze(code):
+    try:
+        out = subprocess.run([py(code), "-m", "pip", "freeze", "--all"], capture_output=True,
+                             text=True, timeout=120).stdout
+        return sorted(line for line in out.splitlines() if line and not line.startswith("#"))
+    except Exception as e:  # noqa: BLE001
+        return [f"error: {e}"]
+
+
+def run_one(label, code, script, extra, env_extra, res, args, tmp):
+    stem = label.replace(" ", "_").replace("(", "").replace(")", "")
+    out = os.path.join(tmp, f"{stem}_{res}.json")
+    cmd = ["nice", "-n", "15", py(code), os.path.join(HERE, script), "--resolution", str(res),
+           "--length", str(args.length), "--t-end", str(args.t_end), "--out", out, *extra]
+    env = dict(os.environ, **env_extra)
+    env.pop("PYTHONPATH", None)
+    print(f"--> {label} R={res}: {' '.join(cmd[3:])}", flush=True)
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout, env=env,
+                           cwd=HERE)
+    except subprocess.TimeoutExpired:
+        return dict(label=label, code=code, resolution=res, ok=False,
+                    error=f"timeout after {args.timeout} s")
+    elapsed = time.perf_counter() - t0
+    if p.returncode != 0 or not os.path.exists(out):
+        tail = (p.stdout + p.stderr)[-3000:]
+        print(tail, flush=True)
+        return dict(label=label, code=code, resolution=res, ok=False, returncode=p.returncode,
+                    error=tail)
+    with open(out) as f:
+        rec = json.load(f)
+    rec.update(label=label, ok=True, process_seconds=elapsed, command=" ".join(cmd))
+    print(f"    {rec['wall_seconds']:.2f} s (+{rec['compile_seconds']:.1f} s compile), "
+          f"{rec['steps']} steps, L2 {rec['l2']:.3e}, load {rec['load_before'][0]:.2f}"
+          f"->{rec['load_after'][0]:.2f}", flush=True)
+    return rec
+
+
+def interp_time(jsph_runs, err):
+    """jsph seconds at error ``err``: piecewise-linear in (log err, log seconds); None outside."""
+    import math
+
+    pts = sorted((r["l2"], r["wall_seconds"]) for r in jsph_runs)
+    for (e0, t0), (e1, t1) in zip(pts, pts[1:]):
+        if e0 <= err <= e1 and e1 > e0:
+            w = (math.log(err) - math.log(e0)) / (math.log(e1) - math.log(e0))
+            return math.exp(math.log(t0) + w * (math.log(t1) - math.log(t0)))
+    return None
+
+
+def ratios(runs):
+    ok = [r for r in runs if r.get("ok")]
+    jsph = {r["resolution"]: r for r in ok if r["code"] == "jsph"}
+    out = dict(same_resolution=[], same_error=[])
+    for r in ok:
+        if r["code"] == "jsph":
+            continue
+        j = jsph.get(r["resolution"])
+        if j:
+            out["same_resolution"].append(dict(
+                peer=r["label"], resolution=r["resolution"],
+                peer_seconds=r["wall_seconds"], jsph_seconds=j["wall_seconds"],
+                ratio=r["wall_seconds"] / j["wall_seconds"],
+                peer_l2=r["l2"], jsph_l2=j["l2"],
+                peer_particle_steps_per_second=r["particle_steps_per_second"],
+                jsph_particle_steps_per_second=j["particle_steps_per_second"]))
+        tj = interp_time(list(jsph.values()), r["l2"]) if len(jsph) >= 2 else None
+        out["same_error"].append(dict(
+            peer=r["label"], resolution=r["resolution"], peer_l2=r["l2"],
+            peer_seconds=r["wall_seconds"], jsph_seconds_at_peer_l2=tj,
+            ratio=(r["wall_seconds"] / tj) if tj else None))
+    return out
+
+
+def table(runs, rat):
+    hdr = (f"{'run':24s} {'R':>3s} {'N':>6s} {'steps':>6s} {'wall s':>8s} {'compile s':>9s} "
+           f"{'t/wall s':>8s} {'pst/s':>9s} {'L2 err':>9s} {'load1 b->a':>11s} {'vs jsph':>8s}")
+    lines = [hdr, "-" * len(hdr)]
+    same = {(x["peer"], x["resolution"]): x["ratio"] for x in rat["same_resolution"]}
+    for r in runs:
+        if not r.get("ok"):
+            lines.append(f"{r['label']:24s} {r['resolution']:3d}  FAILED: "
+                         f"{str(r.get('error', ''))[-80:]!r}")
+            continue
+        ratio = same.get((r["label"], r["resolution"]))
+        lines.append(
+            f"{r['label']:24s} {r['resolution']:3d} {r['n_particles']:6d} {r['steps']:6d} "
+            f"{r['wall_seconds']:8.2f} {r['compile_seconds']:9.1f} "
+            f"{r['sim_time_per_wall_second']:8.4f} {r['particle_steps_per_second']:9.3g} "
+            f"{r['l2']:9.2e} {r['load_before'][0]:5.2f}->{r['load_after'][0]:<5.2f} "
+            + (f"{ratio:8.2f}" if ratio else f"{'':8s}"))
+    if rat["same_error"]:
+        lines.append("")
+        lines.append("same-error ratio (peer s / jsph s interpolated to the peer's L2):")
+        for x in rat["same_error"]:
+            lines.append(f"  {x['peer']:24s} R={x['resolution']:3d} L2 {x['peer_l2']:.2e}: "
+                         + (f"{x['ratio']:.2f}" if x["ratio"] else "outside jsph's error range"))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--resolutions", default="20,30,40")
+    ap.add_argument("--length", type=float, default=1.0)
+    ap.add_argument("--t-end", type=float, default=0.2)
+    ap.add_argument("--jsph-extra", default="10,14",
+                    help="extra (coarser) jsph-only resolutions, so that the same-error "
+                    "interpolation brackets the peers' larger errors")
+    ap.add_argument("--omp-max", type=int, default=20,
+                    help="largest resolution for the PySPH OpenMP variants (slow when loaded)")
+    ap.add_argument("--only", default=None,
+                    help="comma-separated labels substrings to run (default: all variants)")
+    ap.add_argument("--timeout", type=int, default=330, help="seconds per single run")
+    ap.add_argument("--out", default=os.path.join(REPO, "benchmarks", "results",
+                                                  "peers_cpu2core.json"))
+    ap.add_argument("--table-from", default=None, metavar="JSON",
+                    help="only reprint the table of an existing result file")
+    args = ap.parse_args(argv)
+    if args.table_from:
+        with open(args.table_from) as f:
+            d = json.load(f)
+        print(table(d["runs"], d["ratios"]))
+        return
+    resolutions = [int(x) for x in args.resolutions.split(",") if x.strip()]
+    variants = VARIANTS
+    if args.only:
+        keys = [k.strip() for k in args.only.split(",")]
+        variants = [v for v in VARIANTS if any(k in v[0] for k in keys)]
+
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat()
+    load_start = list(os.getloadavg())
+    t_all = time.perf_counter()
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="peers_") as tmp:
+        extra_j = [int(x) for x in args.jsph_extra.split(",") if x.strip()]
+        for res in extra_j:
+            for label, code, script, extra, env, cap in variants:
+                if code == "jsph":
+                    runs.append(run_one(label, code, script, extra, env, res, args, tmp))
+        for res in resolutions:
+            for label, code, script, extra, env, cap in variants:
+                if cap is not None and res > getattr(args, cap):
+                    continue
+                runs.append(run_one(label, code, script, extra, env, res, args, tmp))
+    rat = ratios(runs)
+    git = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
+                         text=True).stdout.strip()
+    result = dict(
+        description="Poiseuille start-up, H = 1, nu = 1, F = 8 (Re = 1), periodic length "
+        f"{args.length}, compared at t = {args.t_end} against jsph.analytic.poiseuille_startup; "
+        "L2 = sqrt(mean over fluid particles of (u_x - u_exact(y))^2) / max_y u_exact.",
+        started_utc=started, total_seconds=time.perf_counter() - t_all,
+        load_average_start=load_start, load_average_end=list(os.getloadavg()),
+        note="2-core machine shared with other jobs; every run niced (nice -n 15); load "
+        "averages before/after each timed run are in each record",
+        machine=dict(platform=platform.platform(), machine=platform.machine(),
+                     cpu_count=os.cpu_count(), python=sys.version.split()[0]),
+        precision="float64 in all three codes (jax_enable_x64 in the JAX codes; PySPH double)",
+        repo_commit=git, resolutions=resolutions, jsph_extra_resolutions=args.jsph_extra,
+        pysph_openmp_max_resolution=args.omp_max, t_end=args.t_end, length=args.length,
+        venvs={k: dict(path=v, pip_freeze=freeze(k)) for k, v in VENVS.items()},
+        runs=runs, ratios=rat)
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as f:
+        json.dump(result, f, indent=2)
+    print()
+    print(table(runs, rat))
+    print(f"\nwrote {args.out}  (total {result['total_seconds']:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,176 @@
+"""PySPH on the peer-benchmark Poiseuille start-up (see README.md).
+
+Set-up (H = 1, nu = 1, F = 8: steady centreline speed Vmax = 1, Re = 1), laid out the way PySPH's
+own ``pysph/examples/poiseuille.py`` lays out its channel: fluid on the lattice (i + 1/2) dx inside
+0 < y < H, five wall layers (ghost extent 5 dx) below y = 0 and above y = H, periodic in x via
+``DomainManager(periodic_in_x=True)``, quintic spline with h = dx, rho0 = 1.
+
+Schemes (PySPH's ``pysph.sph.scheme`` / ``pysph.sph.isph.sisph`` classes):
+* ``tvf``  : ``TVFScheme`` - the transport-velocity WCSPH formulation that the Poiseuille example
+             uses (summation density, Adami wall BC, PEC integrator with TransportVelocityStep),
+             c0 = 10 Vmax, p0 = pb = c0^2 rho0; dt as in that example:
+             min(0.25 h/(c0 + Vmax), 0.125 h^2/nu, 0.25 sqrt(h/F)).
+* ``sisph``: ``SISPHScheme`` (shifted incompressible SPH, GTVF, internal flow, periodic ghosts) with
+             the options its periodic Taylor-Green example uses; dt as in that example for the
+             ISPH schemes: min(0.25 h/Vmax, 0.125 h^2/nu, 0.25 sqrt(h/F)). The wall normals that
+             the scheme computes by an SPH sum over the solid alone (no periodic images, and a
+             5-layer slab has two faces, so they are skewed at the end columns and cancel or
+             flip inside the slab) are replaced by the exact channel normals, +y on the bottom
+             wall and -y on the top wall (the scheme's solid-to-fluid convention).
+
+Timing: ``Application.setup()`` (which generates and compiles the Cython code; cached across
+runs) is reported as ``compile_seconds``; the timed part is ``solver.solve()`` alone, output
+disabled. Serial unless ``--openmp`` (then OMP_NUM_THREADS threads).
+
+Usage: python run_pysph.py --resolution 20 [--length 1] [--t-end 0.2] [--scheme tvf|sisph]
+                           [--openmp] [--out /tmp/pysph.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _common as C  # noqa: E402
+
+from pysph.base.nnps import DomainManager  # noqa: E402
+from pysph.base.kernels import QuinticSpline  # noqa: E402
+from pysph.base.utils import get_particle_array  # noqa: E402
+from pysph.solver.application import Application  # noqa: E402
+from pysph.sph.isph.sisph import SISPHScheme  # noqa: E402
+from pysph.sph.scheme import TVFScheme  # noqa: E402
+
+N_WALL_LAYERS = 5
+HDX = 1.0
+
+
+class Channel(Application):
+    bench: dict = {}  # set by main() before the Application is constructed
+
+    def consume_user_options(self):
+        b = self.bench
+        self.dx = 1.0 / b["resolution"]
+        self.h0 = HDX * self.dx
+        self.L = b["length"]
+        self.rho0 = 1.0
+        self.nu = C.NU
+        self.vmax = C.FORCE * C.HEIGHT**2 / (8.0 * C.NU)
+        self.fx = C.FORCE
+        self.c0 = 10.0 * self.vmax
+        self.p0 = self.c0**2 * self.rho0
+        u_cfl = self.vmax if b["scheme"] == "sisph" else self.c0 + self.vmax
+        self.dt = min(0.25 * self.h0 / u_cfl, 0.125 * self.h0**2 / self.nu,
+                      0.25 * np.sqrt(self.h0 / self.fx))
+
+    def create_scheme(self):
+        if self.bench["scheme"] == "tvf":
+            return TVFScheme(["fluid"], ["channel"], dim=2, rho0=1.0, c0=10.0, nu=C.NU,
+                             p0=100.0, pb=100.0, h0=1.0, gx=C.FORCE)
+        return SISPHScheme(["fluid"], ["channel"], dim=2, nu=C.NU, rho0=1.0, c0=10.0,
+                           alpha=0.0, gx=C.FORCE, has_ghosts=True, pref=100.0,
+                           rho_cutoff=0.2, internal_flow=True, gtvf=True)
+
+    def configure_scheme(self):
+        s = self.scheme
+        if self.bench["scheme"] == "tvf":
+            s.configure(h0=self.h0, nu=self.nu, c0=self.c0, p0=self.p0, pb=self.p0)
+        else:
+            s.configure(nu=self.nu, c0=self.c0, pref=self.p0)
+        s.configure_solver(kernel=QuinticSpline(dim=2), tf=self.bench["t_end"], dt=self.dt,
+                           pfreq=10**9)
+
+    def create_domain(self):
+        return DomainManager(xmin=0.0, xmax=self.L, periodic_in_x=True)
+
+    def create_particles(self):
+        dx, L, H = self.dx, self.L, C.HEIGHT
+        xs = np.arange(dx / 2, L, dx)
+        fx, fy = [a.ravel() for a in np.meshgrid(xs, np.arange(dx / 2, H, dx))]
+        ext = N_WALL_LAYERS * dx
+        top = np.arange(H + dx / 2, H + ext, dx)
+        bot = np.arange(-dx / 2, -ext, -dx)
+        wx, wy = [a.ravel() for a in np.meshgrid(xs, np.concatenate([top, bot]))]
+        vol = dx * dx
+        fluid = get_particle_array(name="fluid", x=fx, y=fy, m=vol * self.rho0, h=self.h0,
+                                   rho=self.rho0)
+        channel = get_particle_array(name="channel", x=wx, y=wy, m=vol * self.rho0,
+                                     h=self.h0, rho=self.rho0)
+        if self.bench["scheme"] == "sisph":
+            fluid.add_property("gid")
+            fluid.gid[:] = np.arange(fluid.get_number_of_particles())
+        self.scheme.setup_properties([fluid, channel])
+        for pa in (fluid, channel):
+            if "V" in pa.properties:
+                pa.V[:] = 1.0 / vol
+        if "normal" in channel.properties:
+            # exact channel normals in the scheme's convention: ComputeNormals takes
+            # -sum_j V_j grad W_ij over the solid, which at the fluid-facing face of a wall
+            # points from the solid into the fluid (+y on the bottom wall, -y on the top one)
+            n = np.zeros((len(wy), 3))
+            n[:, 1] = np.where(wy > H, -1.0, 1.0)
+            channel.normal[:] = n.ravel()
+        self.n_fluid = fluid.get_number_of_particles()
+        self.n_wall = channel.get_number_of_particles()
+        return [fluid, channel]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--resolution", type=int, default=20)
+    ap.add_argument("--length", type=float, default=1.0)
+    ap.add_argument("--t-end", type=float, default=0.2)
+    ap.add_argument("--scheme", choices=("tvf", "sisph"), default="tvf")
+    ap.add_argument("--openmp", action="store_true")
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv)
+
+    outdir = tempfile.mkdtemp(prefix="pysph_bench_")
+    Channel.bench = dict(resolution=a.resolution, length=a.length, t_end=a.t_end,
+                         scheme=a.scheme)
+    app = Channel(fname="channel_bench", output_dir=outdir)
+    args = ["--disable-output", "-q", "-d", outdir]
+    if a.openmp:
+        args.append("--openmp")
+    t0 = time.perf_counter()
+    app.setup(args)
+    t_setup = time.perf_counter() - t0
+    solver = app.solver
+    with C.Timer() as tm:
+        solver.solve(False)
+    steps = int(solver.count)
+    t_final = float(solver.t)
+
+    fluid = [pa for pa in app.particles if pa.name == "fluid"][0]
+    y, ux = fluid.y.copy(), fluid.u.copy()
+    if not np.all(np.isfinite(ux)):
+        raise RuntimeError("non-finite velocity")
+    err = C.l2_error(y, ux, t_final)
+    n = app.n_fluid + app.n_wall
+    from compyle.config import get_config
+
+    rec = dict(
+        code="pysph", scheme={"tvf": "TVFScheme (transport-velocity WCSPH)",
+                              "sisph": "SISPHScheme (shifted incompressible SPH, GTVF)"}[a.scheme],
+        scheme_key=a.scheme, resolution=a.resolution, dx=app.dx, length=a.length,
+        t_end=a.t_end, t_final=t_final, n_fluid=int(app.n_fluid), n_wall=int(app.n_wall),
+        n_particles=int(n), steps=steps, dt=app.dt, dt_mean=t_final / steps, c0=app.c0,
+        compile_seconds=t_setup, compile_note="Application.setup(): code generation + Cython "
+        "compile (cached in ~/.pysph after the first run) + particle set-up",
+        wall_seconds=tm.seconds, sim_time_per_wall_second=t_final / tm.seconds,
+        particle_steps_per_second=n * steps / tm.seconds,
+        load_before=tm.load_before, load_after=tm.load_after,
+        openmp=bool(get_config().use_openmp), omp_threads=os.environ.get("OMP_NUM_THREADS"),
+        timing="solver.solve() only, output disabled",
+        precision="float64 (PySPH default double)", machine=C.machine(),
+        versions=C.versions(["pysph", "compyle", "cyarray", "Cython", "numpy", "mako"]), **err)
+    C.emit(rec, a.out)
+
+
+if __name__ == "__main__":
+    main()
