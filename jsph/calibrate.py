@@ -3,7 +3,9 @@
 Contract: ``trajectory_fn(case, numerics, n_steps)`` returns a pure, jit-able
 ``f(params, nbrs) -> (final_state, diagnostics)``; losses are built on it and differentiated with
 ``jax.grad``/``jax.jvp`` (the CG solve is implicitly differentiated, each step is checkpointed).
-``fit_scalar`` fits one positive parameter in log space with optax. ``run_sweep`` advances a batch
+``fit_scalar`` fits one positive parameter in log space with optax (``fit_scalar_gauss_newton``:
+Gauss-Newton with forward-mode Jacobians, for residual fits); ``calibrate_repulsion`` finds
+the c_r of eq (27) for a target closest approach of two bodies. ``run_sweep`` advances a batch
 of parameter sets as one ``jax.vmap``-ed computation (optionally with one common eq-18 time step
 and split across devices) in chunks of ``lax.scan`` steps, with the host checks of
 ``jsph.runner`` (neighbour-list overflow: reallocate and redo; divergence: stop naming the member);
@@ -115,6 +117,45 @@ def fit_scalar(
 
 
 
+def fit_scalar_gauss_newton(
+    residual: Callable,
+    init: float,
+    steps: int = 20,
+    rtol: float = 1e-6,
+    max_log_step: float = 1.5,
+    callback: Callable | None = None,
+):
+    """Least squares over a positive scalar p: minimise |residual(p)|^2 by Gauss-Newton in
+    theta = log p, the Jacobian d residual / d theta from one forward-mode pass (``jax.jvp``)
+    per iteration: theta -= (J . r) / (J . J), limited to ``max_log_step``. Converges in a few
+    evaluations when the model fits (zero residual at the optimum), where L-BFGS needs line
+    searches of reverse-mode gradients. Stops when |step in theta| < ``rtol``.
+    Returns (p, history: list of dicts with step, value, loss = |r|^2, step_log).
+    """
+    theta = jnp.log(jnp.asarray(init, dtype=jnp.result_type(float)))
+
+    @jax.jit
+    def lin(th):
+        return jax.jvp(lambda t: jnp.ravel(residual(jnp.exp(t))), (th,), (jnp.ones_like(th),))
+
+    hist = []
+    for k in range(steps):
+        r, jac = lin(theta)
+        jj, jr = float(jnp.vdot(jac, jac)), float(jnp.vdot(jac, r))
+        loss = float(jnp.vdot(r, r))
+        if not (math.isfinite(loss) and math.isfinite(jj)) or jj == 0.0:
+            raise FloatingPointError(f"Gauss-Newton at p = {float(jnp.exp(theta))}: residual "
+                                     f"{loss}, |J|^2 {jj} (the residual must depend on p)")
+        d = float(np.clip(-jr / jj, -max_log_step, max_log_step))
+        hist.append({"step": k, "value": float(jnp.exp(theta)), "loss": loss, "step_log": d})
+        if callback is not None:
+            callback(hist[-1])
+        theta = theta + d
+        if abs(d) < rtol:
+            break
+    return float(jnp.exp(theta)), hist
+
+
 # ----------------------------------------------------------------------------------------------
 # repulsion coefficient from a target minimum gap (replaces the manual Table 2 sweep)
 # ----------------------------------------------------------------------------------------------
@@ -180,8 +221,8 @@ def calibrate_repulsion(
     The run starts from ``state`` (default: the case's initial state) so that a long approach
     before the bodies come within reach of eq (27) need not be differentiated: if the solid
     particles of different bodies are farther apart than the colour support 2h at ``state``
-    (check with ``interbody_min_distance``) and approached monotonically, nothing before it
-    depends on c_r and the window gives the same gap as the whole run.
+    (check with ``interbody_min_distance``) and the gap there is the smallest so far, nothing
+    before it depends on c_r and the window gives the same gap as the whole run.
 
     method 'newton' (default): Newton's method on r(theta) = gap(exp theta) - target in
     theta = log c_r, the derivative from forward mode (``jax.jvp``, one tangent solve per CG

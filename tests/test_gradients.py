@@ -5,7 +5,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jsph.calibrate import calibrate_repulsion, fit_scalar, min_gap_fn, set_param, trajectory_fn
+from jsph.calibrate import (calibrate_repulsion, fit_scalar, fit_scalar_gauss_newton, min_gap_fn,
+                            set_param, trajectory_fn)
 from jsph.cases.box import build_box
 from jsph.config import Numerics
 from jsph.step import make_rollout, make_stepper
@@ -75,6 +76,11 @@ def test_twin_experiment_recovers_viscosity_ratio():
     assert len(hist) <= 50
     assert abs(v - 3.0) / 3.0 < 0.02, (v, hist[-3:])
     assert np.isfinite(hist[-1]["loss"])
+    # Gauss-Newton on the residual itself (forward-mode Jacobian) lands on the same V; the model
+    # fits exactly, so it converges quadratically: 1e-4 relative is far above its end point
+    v_gn, hist_gn = fit_scalar_gauss_newton(lambda v: traj(v) - target, 1.5, steps=20)
+    assert abs(v_gn - 3.0) / 3.0 < 1e-4, (v_gn, hist_gn)
+    assert len(hist_gn) <= 10, hist_gn
 
 
 def _approaching_pair():

@@ -22,10 +22,52 @@ TABLE2_CHOSEN_GAP = 0.0659
 def runs(name):
     out = []
     for p in sorted(glob.glob(os.path.join(RES, f"{name}_res*_cr*.json"))):
+        if p.endswith("_cr_calibration.json"):
+            continue
         info = json.load(open(p))
         data = np.loadtxt(p[:-5] + ".csv", delimiter=",", skiprows=1, ndmin=2)
         out.append((info, data))
     return sorted(out, key=lambda x: x[0]["repulsion"])
+
+
+def calibration_section():
+    """The c_r calibration by gradient (calibrate_cr.py): text and table from its JSON files."""
+    cals = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(RES, "*_cr_calibration.json")))]
+    if not cals:
+        return []
+    checks = "; ".join(
+        f"{c['case'].upper()} c_r = {c['c_r_preset']:g}: {c['check_preset']['window_min_gap_over_dp']:.8f}"
+        f" dp in the window, {c['check_preset']['complete_run_min_gap_over_dp']:.8f} dp in the "
+        "complete run" for c in cals)
+    out = ["## c_r calibrated by gradient (replaces the manual Table 2 sweep)", "",
+           "`python experiments/ddd/calibrate_cr.py ddd1` (and `ddd2`): "
+           "`jsph.calibrate.calibrate_repulsion` finds c_r for a closest approach of exactly 1 dp by "
+           "Newton's method in log c_r, the slope d gap / d log c_r from forward-mode AD through "
+           "every step of the window (CG solves, rigidity constraint, eq 27). Only the approach "
+           "window is differentiated: the run to the window start is made once; there the solid "
+           "particles of the two discs are farther apart than the colour support 2h of eq 27 and "
+           "the gap is the smallest so far, so nothing before it depends on c_r. Check of that "
+           f"claim, the window run forward at the preset c_r against the complete run: {checks}. "
+           "float64, 2-core CPU shared with 2-3 other jobs (wall times are upper bounds).", "",
+           "| case | d/dp | window start t (step), steps | closest particles at start / dp (2h / dp) "
+           "| Newton iterates: c_r (min gap / dp) | calibrated c_r | min gap / dp | wall s |",
+           "|---|---|---|---|---|---|---|---|"]
+    for c in cals:
+        w = c["window"]
+        its = ", ".join(f"{e['c_r']:.4g} ({e['gap_over_dp']:.4f})" for e in c["newton"])
+        out.append(f"| {c['case'].upper()} | {c['resolution']:g} | {w['t_start']:.2f} "
+                   f"({w['step_start']}), {w['steps']} | {w['interbody_min_distance_over_dp']:.2f}"
+                   f" ({w['two_h_over_dp']:.2f}) | {its} | **{c['c_r_calibrated']:.4g}** | "
+                   f"{c['min_gap_over_dp_at_calibrated']:.5f} | "
+                   f"{c['wall_seconds']['calibration']:.0f} |")
+    out += ["", "The gap grows slowly with c_r (0.12-0.25 dp per e-fold, less at larger c_r), "
+            "which is why the Table 2 columns span three decades. The DDD2 file's "
+            "`closest_approach_so_far_at_start` was filled in from the same approach run after the "
+            "script's check was corrected from \"monotone\" to \"smallest so far\" (the DDD2 gap "
+            "first grows from 1.000 to 1.005 d). Complete runs at a calibrated c_r appear in the "
+            "tables above (DDD2 c_r = 970: the complete run's minimum gap is 1.00 dp, and the discs "
+            "kiss and tumble); the presets of `jsph.cases.ddd` stay c_r = 4 and 64.", ""]
+    return out
 
 
 def main():
@@ -121,6 +163,7 @@ def main():
             "rel_error": 0.0 if chosen["kissing"] and chosen["tumbling"] else 1.0}
         if best_info is None or chosen["n_particles"] > best_info["n_particles"]:
             best_info = chosen
+    lines += calibration_section()
     lines += ["Figures: `ddd1_history.png`, `ddd2_history.png` (y, u_y of both discs, gap), "
               "`ddd1_snapshots.png`, `ddd2_snapshots.png`."]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:

@@ -86,6 +86,33 @@ def main():
                   "step were not separated. The wall times were measured while the 2 cores ran "
                   "other jobs as well (2 to 5 at a time), so they are upper bounds."]
     lines += ["", "![resolution](sdd_resolution.png)", ""]
+    # table 1 with the default (hybrid) operator, as one batched sweep (table1_sweep.py)
+    sw_path = os.path.join(RES, "table1_sweep_res6.json")
+    sweep = json.load(open(sw_path)) if os.path.exists(sw_path) else None
+    if sweep:
+        m = sweep["members"]
+        errs = [abs(r["uy30_rel_error"]) for r in m if r["uy30_rel_error"] is not None]
+        lines += ["## Table 1: viscosity ratio, one batched sweep (default hybrid operator)", "",
+                  f"`python experiments/sdd/table1_sweep.py` runs `jsph {sweep['command']}`: "
+                  f"{len(m)} members of {sweep['n_particles_per_member']} particles advanced as "
+                  "one `vmap`-batched computation with one common eq-18 time step, written to one "
+                  f"`sweep.h5` with a batch axis; status {sweep['status']!r}; wall "
+                  f"{sweep['wall_seconds']:.0f} s (2 cores shared with 2-3 other jobs). y error "
+                  "is relative to the drop height 15.5 (start at 16, radius 0.5).", "",
+                  "| V | d/dp | steps | y(30) ours | y paper | y error / drop | u_y(30) ours | "
+                  "u_y paper | u_y diff |", "|---|---|---|---|---|---|---|---|---|"]
+        for r in m:
+            lines.append(f"| {r['V']:g} | {sweep['resolution']:g} | {r['steps']} | "
+                         f"{r['y30']:.4f} | {r['y30_paper']} | "
+                         f"{100 * r['y30_error_over_drop']:+.1f} % | {r['uy30']:.4f} | "
+                         f"{r['uy30_paper']} | {100 * r['uy30_rel_error']:+.1f} % |")
+        single = [r for r in m if r.get("uy30_single_run") is not None]
+        if single:
+            lines += ["", "Against the separate single run of the same member (own time step): " +
+                      ", ".join(f"V = {r['V']:g}: u_y {r['uy30']:.5f} vs {r['uy30_single_run']:.5f}"
+                                for r in single) + "."]
+        lines += ["", f"Largest |u_y| difference from Table 1: {100 * max(errs):.1f} % "
+                  f"(V = {m[int(np.argmax(errs))]['V']:g}); mean {100 * np.mean(errs):.1f} %.", ""]
     # table 1 (session-1 operator; not rerun with the hybrid form)
     tab = []
     for (interp, v), (yp, up) in TABLE1.items():
@@ -109,7 +136,10 @@ def main():
         fig, ax = plt.subplots(figsize=(6, 4))
         whm = sorted([(v, i["uy30"]) for it, v, i, _, _ in tab if it == "whm"])
         if whm:
-            ax.semilogx(*zip(*whm), "o-", label="ours WHM")
+            ax.semilogx(*zip(*whm), "o-", label="ours WHM, session-1 operator")
+        if sweep:
+            ax.semilogx([r["V"] for r in sweep["members"]], [r["uy30"] for r in sweep["members"]],
+                        "D-", label="ours WHM, hybrid (batched sweep)")
         pv = sorted([(v, u) for (it, v), (_, u) in TABLE1.items() if it == "whm"])
         ax.semilogx(*zip(*pv), "ks--", label="paper WHM")
         for it, v, i, _, up in tab:

@@ -29,6 +29,8 @@ RUNS = os.path.join(HERE, "runs")
 sys.path.insert(0, HERE)
 from run import TABLE1  # noqa: E402  (paper Table 1, t = 30, d/dp = 18, via PARAMETERS.md)
 
+DROP = 16.0 - 0.5  # the height the disc centre can fall (start y = 16, radius 0.5), as plot.py
+
 
 def main(argv=None):
     p = argparse.ArgumentParser()
@@ -64,7 +66,7 @@ def main(argv=None):
             "V": float(V), "steps": int(ran.sum() - 1), "y30": y30, "uy30": u30,
             "y30_paper": ref[0] if ref else None, "uy30_paper": ref[1] if ref else None,
             "uy30_rel_error": (u30 - ref[1]) / abs(ref[1]) if ref else None,
-            "y30_error_over_drop": (y30 - ref[0]) / (16.0 - ref[0]) if ref else None,
+            "y30_error_over_drop": (y30 - ref[0]) / DROP if ref else None,
             "uy30_single_run": single.get("uy30") if single else None,
         })
     info = {"case": "sdd", "resolution": a.res, "n_particles_per_member": n_member,

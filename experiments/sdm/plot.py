@@ -33,13 +33,31 @@ def main():
         lines.append(f"| {info['resolution']:g} | {info['length']:g} | {info['n_particles']} | "
                      f"{info['t_end']:.1f} | {info['steps']} | {info['y0_from_centre']:+.3f} | "
                      f"{info['y_end_from_centre']:+.3f} | {info['distance_over_H_end']:.4f} | "
-                     f"{info['mean_v_late']:+.2e} | {info['wall_seconds']:.0f} |")
-    lines += ["", "Status: partial. The disc moves towards the centreline (v > 0 throughout, "
-              "as in Feng et al.), but the run covers only t G = 10 of the several hundred shear "
-              "times the migration takes (the viscous limit of eq 18 sets dt = 4e-3 here), so the "
-              "final position is not reached: the issue's target (final distance below 2 % of H) "
-              "is missed, not tested. The box is 2H long instead of Feng et al.'s 5H, and "
-              "r/dp = 4 is coarse; both were chosen for cost.",
+                     f"{info['mean_v_late']:+.2e} | {info.get('wall_seconds_total', info['wall_seconds']):.0f} |")
+    for info, d in rs:
+        dist = np.abs(d[:, 2] - H / 2) / H
+        inside = np.nonzero(dist < 0.02)[0]
+        late = d[:, 0] >= d[-1, 0] - 10.0
+        if info["distance_over_H_end"] < 0.02:
+            status = (f"Target met at r/dp = {info['resolution']:g}: the disc first comes within "
+                      f"2 % of H of the centreline at t G = {d[inside[0], 0]:.1f} and ends at "
+                      f"{info['distance_over_H_end']:.4f} H (t G = {info['t_end']:.1f}); over the "
+                      f"last 10 shear times its mean offset is "
+                      f"{np.mean(d[late, 2] - H / 2):+.3f} r (std {np.std(d[late, 2]):.3f} r) "
+                      f"and mean v {np.mean(d[late, 3]):+.2e} G r.")
+        else:
+            status = (f"Target missed at r/dp = {info['resolution']:g}: at t G = "
+                      f"{info['t_end']:.1f} the disc is still {info['distance_over_H_end']:.4f} H "
+                      f"from the centreline, moving towards it (mean v over the last 20 % "
+                      f"{info['mean_v_late']:+.2e} G r).")
+        lines += ["", status]
+    lines += ["", "The disc moves towards the centreline throughout (v > 0, as in Feng et al.); "
+              "the lateral speed falls from about 0.04 G r at 2 r off-centre to 0.01 G r near "
+              "the centreline. The run was made in resumed segments (t G 0-10, 10-70, 70-85; "
+              "wall s is their sum, measured with the 2 cores shared by 2-4 other jobs). "
+              "Limitations: r/dp = 4 is coarse (the paper has 9 concentric circles inside the "
+              "disc), and the box is 2H long instead of Feng et al.'s 5H; both were chosen for "
+              "cost (the viscous limit of eq 18 sets dt = 4e-3 / G, 17 000 steps to t G = 70).",
               "", "Figure: `sdm_migration.png` (y(t) and v against y)."]
     if rs:
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
@@ -60,7 +78,8 @@ def main():
         with open(os.path.join(HERE, "summary.json"), "w") as fh:
             json.dump({"case": "sdm", "n_particles": info["n_particles"],
                        "d_over_dp": 2 * info["resolution"], "precision": "float64",
-                       "device": "cpu (2 cores)", "wall_seconds": info["wall_seconds"],
+                       "device": "cpu (2 cores)",
+                       "wall_seconds": info.get("wall_seconds_total", info["wall_seconds"]),
                        "metrics": {"distance from centreline / H at t_end": {
                            "ours": info["distance_over_H_end"], "reference": 0.0,
                            "source": "Feng, Hu & Joseph 1994; paper Fig. 10 (final position on "

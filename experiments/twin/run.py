@@ -1,0 +1,126 @@
+"""Twin experiment on the SDD case: synthetic data at a known viscosity ratio, recovered by
+gradient-based fitting through the whole trajectory.
+
+Case: SDD (8 x 24 box, disc from rest at (4, 16), Rep 39.1, D 1.25, WHM) at d/dp ``--res``, the
+main job's case. The data are the disc velocity u(t) over the first ``--steps`` steps at
+V = ``--v-true``; the fit starts from ``--v-start`` and minimises the squared misfit of the whole
+velocity series, in log V:
+  gn    (default): ``jsph.calibrate.fit_scalar_gauss_newton`` (forward-mode Jacobian, one jvp per
+        iteration through every step, CG solve included);
+  lbfgs: ``jsph.calibrate.fit_scalar`` (optax L-BFGS, reverse-mode gradients of 1e4 mean sq.).
+V = 3 is used because the settling velocity depends on V mostly below V ~ 30 (paper Table 1:
+u_y(30) changes by 0.06 % from V = 30 to 100), so a twin at V = 100 is ill-posed at any
+tolerance.
+
+Usage: python experiments/twin/run.py [--res 6] [--steps 30] [--method gn|lbfgs]
+float64, CPU. Writes results/twin_sdd_res<R>_<method>.json, twin_<method>.png, RESULTS.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import sys
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from jsph.calibrate import fit_scalar, fit_scalar_gauss_newton, set_param, trajectory_fn  # noqa: E402
+from jsph.cases import sdd  # noqa: E402
+from jsph.config import Numerics  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RES = os.path.join(HERE, "results")
+
+
+def write_results_md():
+    rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(RES, "twin_*.json")))]
+    lines = ["# Twin experiment: recover V from a synthetic SDD trajectory", "",
+             "Synthetic data: the disc velocity over the first steps of SDD at V_true; fit from "
+             "V_start by least squares on the whole velocity series, differentiating through every "
+             "step (CG pressure solves, rigidity constraint). float64, 2-core CPU shared with 2-3 "
+             "other jobs (wall times are upper bounds). Reproduce: `python "
+             "experiments/twin/run.py [--method gn|lbfgs]`. Issue target: within 2 % in at most "
+             "50 optimiser steps.", "",
+             "| method | d/dp | particles | steps (t) | V_true | V_start | V recovered | error | "
+             "optimiser steps | loss evaluations | wall s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['method']} | {r['resolution']:g} | {r['n_particles']} | "
+                     f"{r['n_steps']} ({r['t_window']:.2f}) | {r['v_true']:g} | {r['v_start']:g} | "
+                     f"{r['v_fit']:.6f} | {100 * r['rel_error']:.2g} % | {r['optimiser_steps']} | "
+                     f"{r['evaluations']} | {r['wall_seconds_fit']:.0f} |")
+    lines += ["", "Figures: `twin_<method>.png` (V and loss per optimiser step).", ""]
+    with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
+        fh.write("\n".join(lines))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("--res", type=float, default=6.0)
+    p.add_argument("--steps", type=int, default=30)
+    p.add_argument("--v-true", type=float, default=3.0)
+    p.add_argument("--v-start", type=float, default=1.5)
+    p.add_argument("--method", choices=["gn", "lbfgs"], default="gn")
+    a = p.parse_args(argv)
+    num = Numerics()
+    case = sdd.build(resolution=a.res, viscosity_ratio=a.v_true, numerics=num)
+    _, nbrs, traj = trajectory_fn(case, num, a.steps)
+
+    def series(v):
+        (_, _), d = traj(set_param(case.params, "viscosity_ratio", v), nbrs)
+        return d.body_u[:, 0, :], d.t[-1]
+
+    t0 = time.perf_counter()
+    target, t_window = jax.jit(series)(jnp.asarray(a.v_true))
+    wall_data = time.perf_counter() - t0
+    print(f"N = {case.n}, {a.steps} steps to t = {float(t_window):.3f}; data in {wall_data:.0f} s",
+          flush=True)
+    cb = lambda h: print(f"  step {h['step']}: V = {h['value']:.6f}, loss = {h['loss']:.3e}",  # noqa: E731
+                         flush=True)
+    t0 = time.perf_counter()
+    if a.method == "gn":
+        v, hist = fit_scalar_gauss_newton(lambda v: series(v)[0] - target, a.v_start, steps=20,
+                                          callback=cb)
+        evaluations = len(hist)
+    else:
+        loss = lambda v: 1e4 * jnp.mean((series(v)[0] - target) ** 2)  # noqa: E731
+        v, hist = fit_scalar(loss, a.v_start, steps=50, rtol=1e-5, callback=cb)
+        evaluations = None  # the zoom line search's calls are not counted
+    wall_fit = time.perf_counter() - t0
+    info = {"case": "sdd", "method": a.method, "resolution": a.res, "n_particles": case.n,
+            "n_steps": a.steps, "t_window": float(t_window), "v_true": a.v_true,
+            "v_start": a.v_start, "v_fit": v, "rel_error": abs(v - a.v_true) / a.v_true,
+            "optimiser_steps": len(hist), "evaluations": evaluations if evaluations else "n/a",
+            "history": hist, "wall_seconds_data": wall_data, "wall_seconds_fit": wall_fit,
+            "precision": "float64", "device": "cpu (2 cores)"}
+    os.makedirs(RES, exist_ok=True)
+    tag = f"twin_sdd_res{a.res:g}_{a.method}"
+    with open(os.path.join(RES, tag + ".json"), "w") as fh:
+        json.dump(info, fh, indent=2)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    ks = [h["step"] for h in hist]
+    ax1.plot(ks, [h["value"] for h in hist], "o-", label="V")
+    ax1.axhline(a.v_true, color="k", ls="--", label="V_true")
+    ax1.set(xlabel="optimiser step", ylabel="V")
+    ax1.legend()
+    ax2.semilogy(ks, [max(h["loss"], 1e-300) for h in hist], "o-")
+    ax2.set(xlabel="optimiser step", ylabel="loss")
+    fig.suptitle(f"SDD twin, d/dp {a.res:g}, {a.steps} steps, {a.method}")
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, f"twin_{a.method}.png"), dpi=110)
+    write_results_md()
+    print(json.dumps({k: v for k, v in info.items() if k != "history"}, indent=2))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
