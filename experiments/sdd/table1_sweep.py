@@ -1,7 +1,8 @@
 """Table 1 (V sweep, WHM) as one vmap-batched computation: ``jsph sweep sdd --param V=...``.
 
 All members advance with one common eq-18 time step (the smallest of the batch; with
-viscous_dt = fluid the step does not depend on V, so it equals each member's own), and the result
+viscous_dt = fluid V enters the step only through the CFL limit, so the fastest-moving member
+sets it: 280 common steps against 276 for the V = 100 run alone), and the result
 is one HDF5 file with a batch axis (runs/table1_sweep_res<R>/sweep.h5). This script runs the CLI
 command, then reads y and u_y at t = 30 of every member and compares them with the paper's Table 1
 (d/dp = 18) and with the separate single runs of run.py where they exist.
@@ -52,7 +53,7 @@ def main(argv=None):
         values = f["sweep/values"][()]
         t, y, v = f["bodies/t"][()], f["bodies/y"][..., 0], f["bodies/v"][..., 0]
         dt = f["series/dt"][()]
-        n_member = json.loads(f.attrs["case"]).get("n")
+        n_member = json.loads(f.attrs["case"]).get("n_particles")
         status = str(f.attrs["status"])
     rows = []
     for b, V in enumerate(values):
@@ -69,9 +70,12 @@ def main(argv=None):
             "y30_error_over_drop": (y30 - ref[0]) / DROP if ref else None,
             "uy30_single_run": single.get("uy30") if single else None,
         })
+    prev = os.path.join(RES, f"table1_sweep_res{a.res:g}.json")
+    if a.analyse_only and os.path.exists(prev):  # keep the wall time of the run that made it
+        wall = json.load(open(prev)).get("wall_seconds", wall)
     info = {"case": "sdd", "resolution": a.res, "n_particles_per_member": n_member,
             "status": status,
-            "command": " ".join(cmd[1:]), "wall_seconds": wall, "members": rows,
+            "command": " ".join(cmd[3:]).replace(RUNS, "experiments/sdd/runs"), "wall_seconds": wall, "members": rows,
             "common_dt": True, "precision": "float64", "device": "cpu (2 cores)",
             "reference": "paper Table 1 (t = 30, d/dp = 18), ../shared/PARAMETERS.md"}
     os.makedirs(RES, exist_ok=True)
