@@ -262,13 +262,16 @@ def calibrate_repulsion(
         c, _ = fit_scalar(loss, c0, steps=steps, method=method, callback=cb)
         return c, hist
 
+    # state, nbrs and params are arguments, not closure constants: XLA would otherwise embed the
+    # particle arrays in the program and constant-fold over them at every compile
     @jax.jit
-    def value_and_slope(theta):
-        return jax.jvp(lambda th: gap_of(jnp.exp(th)), (theta,), (jnp.ones_like(theta),))
+    def value_and_slope(theta, state, nbrs, params):
+        return jax.jvp(lambda th: f(jnp.exp(th), state, nbrs, params), (theta,),
+                       (jnp.ones_like(theta),))
 
     theta = jnp.log(jnp.asarray(c0, dtype=params.re.dtype))
     for k in range(steps):
-        gap, slope = (float(x) for x in value_and_slope(theta))
+        gap, slope = (float(x) for x in value_and_slope(theta, state, nbrs, params))
         if not (math.isfinite(gap) and math.isfinite(slope)):
             raise FloatingPointError(f"non-finite gap or slope at c_r = {float(jnp.exp(theta))}: "
                                      f"{gap}, {slope}")
