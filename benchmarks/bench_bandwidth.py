@@ -4,14 +4,18 @@ Streaming bandwidth: STREAM-style copy (a = b) and triad (a = b + s c) on arrays
 the caches, with NumPy (one thread) and with a jitted JAX function (XLA's CPU thread pool); bytes
 counted as STREAM does (copy 2 words per element, triad 3; no write-allocate), best of ``--reps``.
 
-PPE matvec: ``jsph.ppe.ppe_apply`` (A p = sum_j w_ij (p_i - p_j), a ``segment_sum`` over the
-compacted, i-sorted pair list) on the periodic Poiseuille channel of bench_core (40 particles
-across, length set by the size), with the pair weights of ``ppe_weights`` built once; 50 matvecs
-inside one jitted ``lax.fori_loop`` (so dispatch is excluded), best of ``--reps``. Bytes per
-matvec, two models: ``compulsory`` = the pair arrays i, j and w streamed once plus p read and A p
-written once per particle (the least traffic any implementation of this pair list needs);
-``with_gathers`` adds one p_j and one p_i load per pair (no reuse from cache). The fraction
-reported is compulsory bytes / time over the best streaming bandwidth measured here.
+PPE matvec, two layouts of the same operator on the periodic Poiseuille channel of bench_core (40
+particles across, length set by the size), weights of ``ppe_weights`` built once; 50 matvecs
+inside one jitted ``lax.fori_loop`` (so dispatch is excluded), best of ``--reps``:
+- ``pair``: ``jsph.ppe.ppe_apply``, A p = sum_j w_ij (p_i - p_j) as a ``segment_sum`` (a
+  scatter-add) over the compacted, i-sorted pair buffer;
+- ``ell``: ``jsph.ppe.ppe_matvec`` on ``assemble_ppe``'s row layout (what the time step's CG uses):
+  A p = d_i p_i - sum_k w_ik p_nbr(i,k), a gather and a row sum.
+Bytes per matvec, two models: ``compulsory`` = the layout's index and weight arrays streamed once
+plus p read and A p written once per particle (plus the diagonal for ``ell``: the least traffic
+any implementation of that layout needs); ``with_gathers`` adds one p load per stored pair (two
+for ``pair``: p_i and p_j) with no reuse from cache. The fraction reported is compulsory bytes /
+time over the best streaming bandwidth measured here.
 
 Usage: python benchmarks/bench_bandwidth.py [--sizes 60k,200k] [--precision float64]
 Writes benchmarks/results/bandwidth_<machine>_<precision>.json.
@@ -116,34 +120,51 @@ def main(argv=None):
         n_pairs = int(pairs.i.shape[0])
         n_live = int(jnp.sum(w != 0))
 
-        @jax.jit
-        def many(x):
-            def body(_, x):
-                y = ppe.ppe_apply(pairs, w, active, x)
-                return y / jnp.max(jnp.abs(y))  # keep the iterate finite
-            return jax.lax.fori_loop(0, n_mv, body, x)
-
+        A = jax.jit(ppe.assemble_ppe)(pairs, w, active)
+        assert not bool(A.overflow)
         x0 = jnp.asarray(np.random.default_rng(2).random(case.n), dtype=s0.r.dtype)
-        many(x0).block_until_ready()
-        t = best(lambda: many(x0).block_until_ready(), a.reps) / n_mv
-        it, jt, wt = (pairs.i.dtype.itemsize, pairs.j.dtype.itemsize, w.dtype.itemsize)
         fs = w.dtype.itemsize
-        # per matvec: i, j, w streams + p read + A p written (+ the normalisation pass: 2 N words)
-        compulsory = n_pairs * (it + jt + wt) + case.n * fs * 2
-        gathers = compulsory + 2 * n_pairs * fs
-        row = {"n_particles": case.n, "pairs": n_pairs, "live_pairs": n_live,
-               "seconds_per_matvec": t, "pair_evaluations_per_second": n_pairs / t,
-               "bytes_compulsory": compulsory, "bytes_with_gathers": gathers,
-               "bandwidth_compulsory": compulsory / t, "bandwidth_with_gathers": gathers / t,
-               "fraction_of_stream_compulsory": compulsory / t / peak,
-               "fraction_of_stream_with_gathers": gathers / t / peak,
-               "index_bytes": [it, jt]}
+        it, jt = pairs.i.dtype.itemsize, pairs.j.dtype.itemsize
+        width = int(A.w.shape[1])
+        layouts = {
+            "pair": (lambda x, ops: ppe.ppe_apply(ops[0], ops[1], active, x), n_pairs,
+                     n_pairs * (it + jt + fs) + case.n * fs * 2, 2 * n_pairs * fs),
+            "ell": (lambda x, ops: ppe.ppe_matvec(ops[2], x), case.n * width,
+                    case.n * width * (A.nbr.dtype.itemsize + fs) + case.n * fs * 3,
+                    case.n * width * fs),
+        }
+        row = {"n_particles": case.n, "pairs": n_pairs, "live_pairs": n_live, "ell_width": width}
+        for name, (apply, stored, compulsory, gather_bytes) in layouts.items():
+            # the operator is an argument: closed over, XLA embeds it as a constant, which ran
+            # the row layout 2-4x slower here than in the time step (where A is computed)
+            @jax.jit
+            def many(x, ops, apply=apply):
+                def body(_, x):
+                    y = apply(x, ops)
+                    return y / jnp.max(jnp.abs(y))  # keep the iterate finite
+                return jax.lax.fori_loop(0, n_mv, body, x)
+
+            ops = (pairs, w, A)
+            many(x0, ops).block_until_ready()
+            t = best(lambda: many(x0, ops).block_until_ready(), a.reps) / n_mv
+            compulsory += case.n * fs * 2  # the normalisation pass: 2 N words
+            gathers = compulsory + gather_bytes
+            row[name] = {"stored_pairs": stored, "seconds_per_matvec": t,
+                         "pair_evaluations_per_second": n_live / t,
+                         "bytes_compulsory": compulsory, "bytes_with_gathers": gathers,
+                         "bandwidth_compulsory": compulsory / t,
+                         "bandwidth_with_gathers": gathers / t,
+                         "fraction_of_stream_compulsory": compulsory / t / peak,
+                         "fraction_of_stream_with_gathers": gathers / t / peak}
+            print(f"N = {case.n:7d}  {name:4s} stored {stored:9d} (live {n_live:9d})  "
+                  f"{1e3 * t:8.3f} ms/matvec  {n_live / t / 1e6:7.1f} Mpair/s  "
+                  f"{compulsory / t / 1e9:6.2f} GB/s compulsory "
+                  f"({100 * compulsory / t / peak:4.1f} % of stream), {gathers / t / 1e9:6.2f} GB/s "
+                  f"with gathers", flush=True)
+        row["speedup_ell_over_pair"] = (row["pair"]["seconds_per_matvec"]
+                                        / row["ell"]["seconds_per_matvec"])
         results.append(row)
-        print(f"N = {case.n:7d}  pairs {n_pairs:9d}  {1e3 * t:8.3f} ms/matvec  "
-              f"{n_pairs / t / 1e6:7.1f} Mpair/s  {compulsory / t / 1e9:6.2f} GB/s compulsory "
-              f"({100 * compulsory / t / peak:4.1f} % of stream), {gathers / t / 1e9:6.2f} GB/s "
-              f"with gathers", flush=True)
-        del pairs, w, nbrs, s0, st, many
+        del pairs, w, A, nbrs, s0, st, many
 
     info = machine_info()
     info["precision"] = a.precision

@@ -211,10 +211,13 @@ def worker(args):
         w = ppe.ppe_weights(pairs, psi, s.rho, active)
         b = ppe.ppe_rhs(div, dc.dt[0], psi, a, active)
         tol, maxiter = numerics.cg_tol, numerics.cg_maxiter
-        timed("solve_pressure", jax.jit(lambda w, b, p0: ppe.solve_pressure(
-            pairs, w, active, b, p0, tol, maxiter)), w, b, jnp.zeros_like(s.p))
-        k_sys = int(ppe.count_cg_iterations(pairs, w, active, b, jnp.zeros_like(s.p), tol,
-                                            maxiter))
+        # assembly of the row-layout matrix (once per step) included; the pairs are an argument
+        # (closed over, XLA would embed them as constants, slower than in the step)
+        timed("solve_pressure", jax.jit(lambda pr, w, b, p0: ppe.solve_pressure(
+            ppe.assemble_ppe(pr, w, active), b, p0, tol, maxiter)), pairs, w, b,
+            jnp.zeros_like(s.p))
+        k_sys = int(ppe.count_cg_iterations(ppe.assemble_ppe(pairs, w, active), b,
+                                            jnp.zeros_like(s.p), tol, maxiter))
         timed("step_single_jit", jax.jit(st.step), (s, nbrs), params)
 
         med = {k: v["median"] for k, v in times.items()}

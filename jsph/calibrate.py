@@ -511,6 +511,9 @@ def run_sweep(
     on_chunk: Callable | None = None,
     initial_capacity: int | None = None,
     max_reallocations: int = 10,
+    resume: SweepResult | None = None,
+    on_checkpoint: Callable | None = None,
+    checkpoint_every: int = 4,
 ) -> SweepResult:
     """Advance a batch of parameter sets of one case as a single vmap-batched computation.
 
@@ -530,6 +533,13 @@ def run_sweep(
     ``on_chunk(info)`` is called after each accepted chunk with a dict of t (smallest member
     time), step, steps (this chunk), wall (seconds) and dt (last common or smallest step).
     ``initial_capacity`` truncates the first neighbour list (to exercise the overflow recovery).
+
+    Checkpoint and resume: ``on_checkpoint(result)`` is called with the SweepResult so far after
+    every ``checkpoint_every`` accepted chunks (the CLI writes it atomically with
+    :func:`sweep_checkpoint_arrays`); ``resume`` (such a result, for example from
+    :func:`sweep_from_checkpoint_arrays`) continues it: its states and diagnostics are kept, and
+    the neighbour lists are reallocated at its states. A KeyboardInterrupt is re-raised with the
+    accepted chunks attached as ``partial``, like a SimulationError.
     """
     numerics = numerics or Numerics()
     if t_end is None and n_steps is None:
@@ -560,71 +570,95 @@ def run_sweep(
     params = place(params)
     nbrs = place(nbrs)
     # the list is an argument, not a closed-over constant (XLA would constant-fold through it)
-    init = _jit(jax.vmap(stepper.init), sharding)
-    states = init(params, place(_batched_list(nbrs0, [nbrs0.reference_position] * n_batch, 0.0)))
-    initial = jax.device_get(states)
+    check_range("checkpoint_every", checkpoint_every, 1, 10**7)
+    chunks, redo, reallocations, wall_before = [], 0, 0, 0.0
+    if resume is None:
+        init = _jit(jax.vmap(stepper.init), sharding)
+        states = init(params, place(_batched_list(nbrs0, [nbrs0.reference_position] * n_batch,
+                                                  0.0)))
+        initial = jax.device_get(states)
+    else:
+        if int(np.shape(resume.states.t)[0]) != n_batch:
+            raise ValueError(f"resume: the checkpoint has {np.shape(resume.states.t)[0]} members, "
+                             f"the sweep {n_batch}")
+        initial = resume.initial
+        states = place(jax.tree_util.tree_map(jnp.asarray, resume.states))
+        nbrs = place(_reallocate(stepper, resume.states, 0, case.n, shift))
+        if np.shape(resume.diags.t)[1]:
+            chunks.append(resume.diags)
+        reallocations, wall_before = resume.reallocations, resume.wall_seconds
     advance = make_batched_advance(stepper, steps_per_chunk, t_stop, step_stop, sharding)
 
-    chunks, redo, reallocations = [], 0, 0
-    t_now, step_now = np.asarray(initial.t), np.asarray(initial.step)
-    wall0 = time.perf_counter()
-    while not np.all((t_now >= t_stop) | (step_now >= step_stop)):
-        t_chunk = time.perf_counter()
-        (new_states, new_nbrs), diag = advance(states, nbrs, params)
-        diag = jax.device_get(diag)
-        ran = diag.dt != 0  # frozen steps have dt = 0 exactly; a NaN step counts as run
-        bad = (~diag.finite | (diag.n_escaped > 0)) & ran
-        over = diag.overflow & ran
-        first_bad = int(_first(bad).min())
-        if over.any() and int(_first(over).min()) <= first_bad:
-            cap = int(nbrs.idx.shape[-1])
-            redo += 1
-            reallocations += 1
-            if redo > max_reallocations:
-                raise SimulationError(
-                    f"neighbour list still overflows after {max_reallocations} reallocations near "
-                    f"t = {float(np.min(t_now)):.6g} (capacity {cap})")
-            who = [labels[b] for b in np.flatnonzero(over.any(axis=1))]
-            log.warning("neighbour list overflow at t = %.6g in %s (capacity %d): reallocating "
-                        "and redoing the chunk", float(np.min(t_now)), ", ".join(who), cap)
-            nbrs = place(_reallocate(stepper, jax.device_get(states), cap, case.n, shift))
-            log.warning("new neighbour capacity %d", int(nbrs.idx.shape[-1]))
-            continue
-        redo = 0
-        if bad.any():
-            lines = []
-            for b in np.flatnonzero(bad.any(axis=1)):
-                k = int(_first(bad[b]))
-                what = []
-                if not diag.finite[b, k]:
-                    what.append("non-finite positions, velocities or time step")
-                if diag.n_escaped[b, k]:
-                    what.append(f"{int(diag.n_escaped[b, k])} particles left the domain")
-                lines.append(f"{labels[b]} diverged at step {int(step_now[b]) + k + 1}, "
-                             f"t = {float(diag.t[b, k]):.6g}: {' and '.join(what)}")
-            err = SimulationError("sweep stopped: " + "; ".join(lines))
-            err.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
-            raise err
-        high = (diag.cg_residual > 100 * numerics.cg_tol) & ran
-        if high.any():
-            who = ", ".join(labels[b] for b in np.flatnonzero(high.any(axis=1)))
-            msg = (f"CG residual {float(np.max(diag.cg_residual[high])):.3g} above tolerance "
-                   f"{numerics.cg_tol:.3g} near t = {float(np.min(t_now)):.6g} in {who} "
-                   f"(cg_maxiter {numerics.cg_maxiter})")
-            if numerics.cg_fail:
-                err = SimulationError(msg + "; stopping because cg_fail is set")
+    t_now, step_now = (np.asarray(x) for x in jax.device_get((states.t, states.step)))
+    wall0 = time.perf_counter() - wall_before
+    accepted = 0
+    try:
+        while not np.all((t_now >= t_stop) | (step_now >= step_stop)):
+            t_chunk = time.perf_counter()
+            (new_states, new_nbrs), diag = advance(states, nbrs, params)
+            diag = jax.device_get(diag)
+            ran = diag.dt != 0  # frozen steps have dt = 0 exactly; a NaN step counts as run
+            bad = (~diag.finite | (diag.n_escaped > 0)) & ran
+            over = diag.overflow & ran
+            first_bad = int(_first(bad).min())
+            if over.any() and int(_first(over).min()) <= first_bad:
+                cap = int(nbrs.idx.shape[-1])
+                redo += 1
+                reallocations += 1
+                if redo > max_reallocations:
+                    raise SimulationError(
+                        f"neighbour list still overflows after {max_reallocations} reallocations near "
+                        f"t = {float(np.min(t_now)):.6g} (capacity {cap})")
+                who = [labels[b] for b in np.flatnonzero(over.any(axis=1))]
+                log.warning("neighbour list overflow at t = %.6g in %s (capacity %d): reallocating "
+                            "and redoing the chunk", float(np.min(t_now)), ", ".join(who), cap)
+                nbrs = place(_reallocate(stepper, jax.device_get(states), cap, case.n, shift))
+                log.warning("new neighbour capacity %d", int(nbrs.idx.shape[-1]))
+                continue
+            redo = 0
+            if bad.any():
+                lines = []
+                for b in np.flatnonzero(bad.any(axis=1)):
+                    k = int(_first(bad[b]))
+                    what = []
+                    if not diag.finite[b, k]:
+                        what.append("non-finite positions, velocities or time step")
+                    if diag.n_escaped[b, k]:
+                        what.append(f"{int(diag.n_escaped[b, k])} particles left the domain")
+                    lines.append(f"{labels[b]} diverged at step {int(step_now[b]) + k + 1}, "
+                                 f"t = {float(diag.t[b, k]):.6g}: {' and '.join(what)}")
+                err = SimulationError("sweep stopped: " + "; ".join(lines))
                 err.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
                 raise err
-            log.warning("%s", msg)
-        keep = ran.any(axis=0)
-        chunks.append(jax.tree_util.tree_map(lambda x, keep=keep: x[:, keep], diag))
-        states, nbrs = new_states, new_nbrs
-        t_now, step_now = (np.asarray(x) for x in jax.device_get((states.t, states.step)))
-        if on_chunk is not None:
-            dts = diag.dt[ran]
-            on_chunk({"t": float(np.min(t_now)), "step": int(np.min(step_now)),
-                      "steps": int(keep.sum()), "wall": time.perf_counter() - t_chunk,
-                      "dt": float(np.min(dts)) if dts.size else 0.0})
+            high = (diag.cg_residual > 100 * numerics.cg_tol) & ran
+            if high.any():
+                who = ", ".join(labels[b] for b in np.flatnonzero(high.any(axis=1)))
+                msg = (f"CG residual {float(np.max(diag.cg_residual[high])):.3g} above tolerance "
+                       f"{numerics.cg_tol:.3g} near t = {float(np.min(t_now)):.6g} in {who} "
+                       f"(cg_maxiter {numerics.cg_maxiter})")
+                if numerics.cg_fail:
+                    err = SimulationError(msg + "; stopping because cg_fail is set")
+                    err.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
+                    raise err
+                log.warning("%s", msg)
+            keep = ran.any(axis=0)
+            chunks.append(jax.tree_util.tree_map(lambda x, keep=keep: x[:, keep], diag))
+            states, nbrs = new_states, new_nbrs
+            t_now, step_now = (np.asarray(x) for x in jax.device_get((states.t, states.step)))
+            if on_chunk is not None:
+                dts = diag.dt[ran]
+                on_chunk({"t": float(np.min(t_now)), "step": int(np.min(step_now)),
+                          "steps": int(keep.sum()), "wall": time.perf_counter() - t_chunk,
+                          "dt": float(np.min(dts)) if dts.size else 0.0})
+            accepted += 1
+            if on_checkpoint is not None and accepted % checkpoint_every == 0:
+                if len(chunks) > 1:  # keep one block: each checkpoint then copies the series once
+                    chunks[:] = [jax.tree_util.tree_map(lambda *xs: np.concatenate(xs, axis=1),
+                                                        *chunks)]
+                on_checkpoint(_result(initial, states, chunks, n_batch, wall0, reallocations))
+    except KeyboardInterrupt as e:
+        e.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
+        raise
     return _result(initial, states, chunks, n_batch, wall0, reallocations)
 
 
@@ -662,6 +696,36 @@ def sweep_series(result: SweepResult) -> dict:
     for k in ("body_x", "body_u", "body_theta", "body_omega"):
         out[k] = first(getattr(s0, k), getattr(d, k))
     return out
+
+
+def sweep_checkpoint_arrays(result: SweepResult) -> dict:
+    """Flat dict of host arrays of a SweepResult ("initial.r", "states.t", "diags.dt", ...), for
+    an atomic ``np.savez`` checkpoint (:func:`jsph.io.save_checkpoint`)."""
+    out = {"wall_seconds": np.asarray(result.wall_seconds, np.float64),
+           "reallocations": np.asarray(result.reallocations, np.int64)}
+    for part in ("initial", "states", "diags"):
+        tree = getattr(result, part)
+        for f in dataclasses.fields(tree):
+            out[f"{part}.{f.name}"] = np.asarray(getattr(tree, f.name))
+    return out
+
+
+def sweep_from_checkpoint_arrays(arrays) -> SweepResult:
+    """Inverse of :func:`sweep_checkpoint_arrays`; raises ValueError naming a missing array."""
+    def build(cls, part):
+        kw = {}
+        for f in dataclasses.fields(cls):
+            key = f"{part}.{f.name}"
+            if key not in arrays:
+                raise ValueError(f"sweep checkpoint has no array {key!r} (written by another "
+                                 "version of jsph?)")
+            kw[f.name] = np.asarray(arrays[key])
+        return cls(**kw)
+
+    return SweepResult(initial=build(State, "initial"), states=build(State, "states"),
+                       diags=build(Diagnostics, "diags"),
+                       wall_seconds=float(arrays["wall_seconds"]),
+                       reallocations=int(arrays["reallocations"]))
 
 
 def sweep(case: Case, numerics: Numerics | None, n_steps: int, name: str, values,

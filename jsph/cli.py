@@ -5,13 +5,15 @@
                   [--precision float32|float64] [--quiet]
     jsph sweep CASE --param NAME=V1,V2,... [--config FILE.toml] [--set key=value ...]
                   [--out DIR] [--t-end T | --steps N] [--per-member-dt] [--shard]
-                  [--precision float32|float64] [--quiet]
+                  [--resume] [--precision float32|float64] [--quiet]
     jsph plot DIR
     jsph info DIR
 
 ``--set`` keys are the case's parameters (see ``jsph list``), the fields of
 :class:`jsph.config.Numerics`, and the run settings ``steps_per_chunk``, ``frame_every``,
-``checkpoint_every`` (``sweep`` uses ``steps_per_chunk`` only). Every key is checked before
+``checkpoint_every`` (``sweep`` uses ``steps_per_chunk`` and ``checkpoint_every``: every that
+many chunks it rewrites sweep.h5 and sweep_checkpoint.npz, and ``--resume`` continues from the
+latter; an interrupted or diverged sweep keeps its accepted steps). Every key is checked before
 anything compiles. ``sweep`` NAME is V (viscosity_ratio), cr (repulsion), Re (re) or
 D (density_ratio), or the field name; it must be a parameter of the case.
 """
@@ -170,7 +172,7 @@ def cmd_sweep(args):
 
     jax.config.update("jax_enable_x64", args.precision == "float64")
     from jsph import io
-    from jsph.calibrate import run_sweep, sweep_series
+    from jsph.calibrate import run_sweep, sweep_checkpoint_arrays, sweep_series
     from jsph.runner import SimulationError, _progress
 
     field, label, values, case, params, numerics, run_kw, t_end, config = _sweep_cases(args)
@@ -189,29 +191,67 @@ def cmd_sweep(args):
                                 f"dt={info['dt']:.2e}", refresh=False)
             bar.update(min(done, total) - bar.n)
 
+    ckpt = os.path.join(out, "sweep_checkpoint.npz")
+    resume = None
+    if args.resume and os.path.exists(ckpt):
+        resume = _load_sweep_checkpoint(ckpt, config)
+        logger.info("resuming the sweep from %s at step %d", ckpt, int(resume.states.step.min()))
+    elif args.resume:  # as ``jsph run --resume``
+        logger.warning("--resume given but no sweep checkpoint in %s; starting fresh", out)
+
+    def save(res, status):
+        series = sweep_series(res)
+        files = io.write_sweep(out, field, values, series, config, case.summary(), label=label,
+                               labels=labels, status=status)
+        ckpt_arrays = sweep_checkpoint_arrays(res)
+        ckpt_arrays["config"] = np.asarray(json.dumps(config, sort_keys=True, default=str))
+        io.save_checkpoint(ckpt, ckpt_arrays)
+        return series, files
+
+    def on_checkpoint(res):
+        save(res, f"running: t = {float(np.min(res.states.t)):.6g}")
+
     status, code = "complete", 0
     try:
         res = run_sweep(case, numerics, params, t_end=t_end, n_steps=args.steps,
                         steps_per_chunk=run_kw["steps_per_chunk"],
                         common_dt=not args.per_member_dt, shard=args.shard, labels=labels,
-                        on_chunk=on_chunk)
-    except SimulationError as e:
-        logger.error("%s", e)
+                        on_chunk=on_chunk, resume=resume, on_checkpoint=on_checkpoint,
+                        checkpoint_every=run_kw["checkpoint_every"])
+    except (SimulationError, KeyboardInterrupt) as e:
+        interrupted = isinstance(e, KeyboardInterrupt)
+        msg = "interrupted" if interrupted else f"failed: {e}"
+        logger.error("sweep %s; the accepted steps are kept (continue with --resume)"
+                     if interrupted else "%s", "interrupted" if interrupted else e)
         res = getattr(e, "partial", None)
-        status, code = f"failed: {e}", 3
+        status, code = msg, 130 if interrupted else 3
         if res is None:
             return code
     finally:
         if bar is not None:
             bar.close()
-    series = sweep_series(res)
-    h5, csv = io.write_sweep(out, field, values, series, config, case.summary(), label=label,
-                             labels=labels, status=status)
+    series, (h5, csv) = save(res, status)
     summary = {"case": args.case, "param": field, "values": values.tolist(), "status": status,
                "t": series["t"][:, -1].tolist(), "steps": series["step"][:, -1].tolist(),
-               "n_particles": case.n, "wall_seconds": res.wall_seconds, "files": [h5, csv]}
+               "n_particles": case.n, "wall_seconds": res.wall_seconds, "files": [h5, csv, ckpt]}
     print(json.dumps(summary, indent=2))
     return code
+
+
+def _load_sweep_checkpoint(path, config):
+    """The SweepResult saved in ``path``; ValueError when it is missing or from another set-up."""
+    from jsph import io
+    from jsph.calibrate import sweep_from_checkpoint_arrays
+
+    arrays = io.load_checkpoint(path)
+    saved = json.loads(str(arrays.pop("config")))
+    now = json.loads(json.dumps(config, sort_keys=True, default=str))
+    if saved != now:
+        diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
+        raise ValueError(f"--resume: {path} was written with another configuration (differs in "
+                         f"{', '.join(diff)}); resume with the same case, --param, --set and "
+                         "stop options")
+    return sweep_from_checkpoint_arrays(arrays)
 
 
 def cmd_plot(args):
@@ -272,6 +312,9 @@ def build_parser():
                          "smallest of the batch)")
     sw.add_argument("--shard", action="store_true",
                     help="split the batch over all local devices (a multiple of their count)")
+    sw.add_argument("--resume", action="store_true",
+                    help="continue from out/sweep_checkpoint.npz (written every checkpoint_every "
+                         "chunks)")
     sw.add_argument("--precision", choices=("float32", "float64"), default="float64")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)

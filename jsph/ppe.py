@@ -2,12 +2,23 @@
 
 Contract: ``ppe_weights`` computes the pair coefficients once per step; ``ppe_apply`` is the
 symmetric positive semi-definite operator (a weighted graph Laplacian on the non-wall particles,
-identity on wall rows); ``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` (implicitly
-differentiated) with a Jacobi preconditioner and a warm start, and reports the true residual.
+identity on wall rows) in pair form; ``assemble_ppe`` packs the same operator once per step into a
+row-major (ELL) layout, :class:`PPEMatrix`, whose product is a gather and a row sum with no scatter;
+``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` (implicitly differentiated) on it with a
+Jacobi preconditioner and a warm start, and reports the true residual.
+
+Why the row layout: on CPU the pair form's ``segment_sum`` is a scatter-add that XLA runs serially,
+so one product cost about 2x the row layout's gather-and-reduce (benchmarks/bench_bandwidth.py
+measures both). The ELL width (slots per row) is static: :func:`ell_width` derives it from the
+compacted pair buffer, so a neighbour-list reallocation, which the host does when ``overflow`` is
+set, also widens the rows.
 """
 
 from __future__ import annotations
 
+import math
+
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 from jax.scipy.sparse.linalg import cg
@@ -38,13 +49,6 @@ def ppe_apply(pairs: Pairs, weights, active, p):
     return jnp.where(active, lap, p)
 
 
-def ppe_diagonal(pairs: Pairs, weights, active):
-    """diag(A), for the Jacobi preconditioner. (N,)."""
-    n = active.shape[0]
-    d = pair_sum(pairs, weights, n)
-    return jnp.where(active & (d > 0), d, 1.0)
-
-
 def ppe_rhs(div_u, dt, psi, a, active):
     """Right-hand side of the scaled eq (24): b_i = -(2 + a^kk_i) / (8 psi_i) div(u+)_i / dt.
 
@@ -58,20 +62,84 @@ def ppe_rhs(div_u, dt, psi, a, active):
     return jnp.where(active, b - mean, 0.0)
 
 
-def solve_pressure(pairs: Pairs, weights, active, b, p0, tol, maxiter, jacobi: bool = True):
+class PPEMatrix(eqx.Module):
+    """The eq-(24) operator of one step in row (ELL) layout.
+
+    nbr: (N, K) column indices (padding slots point at their own row, with weight 0);
+    w: (N, K) pair weights w_ij of :func:`ppe_weights`; diag: (N,) sum_j w_ij (1 on wall rows and
+    empty rows); active: (N,) bool, False on wall rows (identity there); overflow: () bool, some
+    row has more than K coupled neighbours (its surplus pairs were dropped: the host must
+    reallocate and redo the step).
+    """
+
+    nbr: jax.Array
+    w: jax.Array
+    diag: jax.Array
+    active: jax.Array
+    overflow: jax.Array
+
+
+def ell_width(pairs: Pairs, n: int) -> int:
+    """Static slots per row: the compacted pair-buffer length per particle.
+
+    The buffer (``support_capacity``) holds about 1.4-1.6 x the mean in-support neighbour count
+    (jax-md's capacity multiplier times the 10 % margin of the compaction), and it grows with
+    every reallocation. The widest rows hold more than the mean: measured at t = 0, 49 coupled
+    neighbours against a mean of 37 round the concentric rings of a disc at d/dp 6 (width 63),
+    44 against 42.5 on a lattice (width 71); 0.8 x the buffer left the disc case one slot of
+    margin, and it overflowed within a few steps.
+    """
+    return max(1, int(math.ceil(pairs.i.shape[0] / max(n, 1))))
+
+
+def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPEMatrix:
+    """Pack the pair weights of eq (24) into :class:`PPEMatrix` (once per step).
+
+    A pair's slot in its row is its rank among the coupled pairs (both ends active) of that row:
+    with the i-sorted compacted buffer (``pairs.sorted``) that is its position minus the row's
+    start; otherwise the pairs are stably sorted by row first.
+    """
+    n = active.shape[0]
+    width = ell_width(pairs, n) if width is None else int(width)
+    coupled = pairs.mask & active[pairs.i] & active[pairs.j]
+    i, j, w = pairs.i, pairs.j, jnp.where(coupled, weights, 0.0)
+    if not pairs.sorted:
+        order = jnp.argsort(jnp.where(coupled, i, n), stable=True)
+        i, j, w, coupled = i[order], j[order], w[order], coupled[order]
+    counts = jax.ops.segment_sum(coupled.astype(jnp.int32), i, num_segments=n)
+    # coupled pairs of one row are contiguous and ordered; uncoupled ones are dropped below
+    first = jnp.cumsum(counts) - counts
+    rank = jnp.cumsum(coupled.astype(jnp.int32)) - 1
+    slot = rank - first[i]
+    row = jnp.where(coupled & (slot < width), i, n)  # row n is out of range: dropped
+    own = jnp.broadcast_to(jnp.arange(n, dtype=i.dtype)[:, None], (n, width))
+    nbr = own.at[row, slot].set(j.astype(own.dtype), mode="drop")
+    w_ell = jnp.zeros((n, width), weights.dtype).at[row, slot].set(w, mode="drop")
+    d = jnp.sum(w_ell, axis=1)
+    diag = jnp.where(active & (d > 0), d, 1.0)
+    return PPEMatrix(nbr=nbr, w=w_ell, diag=diag, active=active,
+                     overflow=jnp.max(counts, initial=0) > width)
+
+
+def ppe_matvec(A: PPEMatrix, p):
+    """A p = diag_i p_i - sum_k w_ik p_nbr(i,k) on active rows, p_i on wall rows (eq 24)."""
+    lap = A.diag * p - jnp.sum(A.w * p[A.nbr], axis=1)
+    return jnp.where(A.active, lap, p)
+
+
+def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
     """Solve A p = b with CG from ``p0``, Jacobi-preconditioned unless ``jacobi`` is False;
     returns (p, relative residual).
 
     The pressure is returned with zero mean over the active particles (the level is arbitrary).
     """
+    active = A.active
 
     def matvec(x):
-        return ppe_apply(pairs, weights, active, x)
-
-    diag = ppe_diagonal(pairs, weights, active)
+        return ppe_matvec(A, x)
 
     def precond(x):
-        return x / diag
+        return x / A.diag
 
     p0 = jnp.where(active, p0, 0.0)
     p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter,
@@ -84,18 +152,18 @@ def solve_pressure(pairs: Pairs, weights, active, b, p0, tol, maxiter, jacobi: b
     return p, rel
 
 
-def count_cg_iterations(pairs: Pairs, weights, active, b, p0, tol, maxiter, jacobi: bool = True):
+def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
     """Iterations the preconditioned CG of :func:`solve_pressure` takes (diagnostics, benchmarks).
 
     ``jax.scipy.sparse.linalg.cg`` does not report its iteration count; this replica of its
     algorithm (same stopping rule |r| <= tol |b|) counts them. Not used in the time step.
     """
-    diag = ppe_diagonal(pairs, weights, active) if jacobi else jnp.ones_like(b)
+    diag = A.diag if jacobi else jnp.ones_like(b)
 
     def matvec(x):
-        return ppe_apply(pairs, weights, active, x)
+        return ppe_matvec(A, x)
 
-    x = jnp.where(active, p0, 0.0)
+    x = jnp.where(A.active, p0, 0.0)
     r = b - matvec(x)
     z = r / diag
     d = z

@@ -280,12 +280,14 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         b = ppe.ppe_rhs(div_plus, dt, psi, a, active)
         p_start = state.p if numerics.cg_warm_start else jnp.zeros_like(state.p)
         jacobi = numerics.cg_precond == "jacobi"
+        A = ppe.assemble_ppe(pairs, w, active)
+        overflow = overflow | A.overflow
         p, res = ppe.solve_pressure(
-            pairs, w, active, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=jacobi
+            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=jacobi
         )
         if numerics.count_cg:
             cg_its = ppe.count_cg_iterations(
-                pairs, jax.lax.stop_gradient(w), active, jax.lax.stop_gradient(b),
+                jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
                 jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
                 jacobi=jacobi)
         else:

@@ -38,6 +38,10 @@ def _apply(ch, x):
     return ppe.ppe_apply(ch.pairs, ch.weights, ch.active, x)
 
 
+def _matrix(ch):
+    return ppe.assemble_ppe(ch.pairs, ch.weights, ch.active)
+
+
 @pytest.fixture(scope="module")
 def channel():
     case = channels.poiseuille(resolution=RESOLUTION)
@@ -129,13 +133,51 @@ def test_rhs_consistent_with_null_space(channel):
     assert abs(b[act].sum()) <= 1e-10 * np.abs(b).max()
 
 
+def test_row_layout_equals_pair_form(channel):
+    """The ELL matrix of assemble_ppe is the pair-form operator: its product with random vectors
+    agrees with ppe_apply to rounding (1e-12 of |A||x|; the row form sums diag p_i - sum w p_j,
+    the pair form sum w (p_i - p_j), so they differ only by float64 reassociation). The fixture's
+    pairs are unsorted (no compaction), which exercises the sorting path; the stepper's compacted
+    i-sorted pairs are checked the same way."""
+    rng = np.random.default_rng(11)
+    A = _matrix(channel)
+    assert not bool(A.overflow)
+    scale = np.abs(channel.dense).sum(axis=1).max()
+    for _ in range(3):
+        x = jnp.asarray(rng.standard_normal(channel.case.n))
+        ref = np.asarray(_apply(channel, x))
+        got = np.asarray(ppe.ppe_matvec(A, x))
+        assert np.abs(got - ref).max() <= 1e-12 * scale * float(jnp.abs(x).max())
+    # the compacted, sorted buffer of the stepper
+    st = make_stepper(channel.case)
+    s0 = st.init(channel.case.params)
+    nbrs = st.allocate(s0)
+    pairs = st.geometry(s0.r, nbrs)
+    assert pairs.sorted
+    w = ppe.ppe_weights(pairs, channel.psi, jnp.ones(channel.case.n), channel.active)
+    A2 = ppe.assemble_ppe(pairs, w, channel.active)
+    x = jnp.asarray(rng.standard_normal(channel.case.n))
+    ref = np.asarray(ppe.ppe_apply(pairs, w, channel.active, x))
+    got = np.asarray(ppe.ppe_matvec(A2, x))
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max() * 10
+
+
+def test_row_layout_overflow_is_flagged(channel):
+    """Rows wider than the ELL width are reported (overflow), never silently truncated."""
+    counts = np.bincount(np.asarray(channel.pairs.i)[
+        np.asarray(channel.pairs.mask & channel.active[channel.pairs.i]
+                   & channel.active[channel.pairs.j])], minlength=channel.case.n)
+    k = int(counts.max())
+    assert not bool(ppe.assemble_ppe(channel.pairs, channel.weights, channel.active, k).overflow)
+    assert bool(ppe.assemble_ppe(channel.pairs, channel.weights, channel.active, k - 1).overflow)
+
+
 def test_cg_solution_residual(channel):
     rng = np.random.default_rng(3)
     div_u = jnp.asarray(rng.standard_normal(channel.case.n))
     b = ppe.ppe_rhs(div_u, 1e-3, channel.psi, channel.a, channel.active)
     tol = 1e-8
-    p, res = ppe.solve_pressure(channel.pairs, channel.weights, channel.active, b,
-                                jnp.zeros(channel.case.n), tol, 1000)
+    p, res = ppe.solve_pressure(_matrix(channel), b, jnp.zeros(channel.case.n), tol, 1000)
     # CG stops at |r| <= tol |b| (measured 5.2e-9 after 24 iterations)
     assert float(res) <= tol
     true = float(jnp.linalg.norm(_apply(channel, p) - b) / jnp.linalg.norm(b))
@@ -160,9 +202,9 @@ def test_unpreconditioned_cg_reaches_the_same_solution(channel):
     b = ppe.ppe_rhs(jnp.asarray(rng.standard_normal(channel.case.n)), 1e-3, channel.psi,
                     channel.a, channel.active)
     z = jnp.zeros(channel.case.n)
-    p1, r1 = ppe.solve_pressure(channel.pairs, channel.weights, channel.active, b, z, 1e-10, 1000)
-    p2, r2 = ppe.solve_pressure(channel.pairs, channel.weights, channel.active, b, z, 1e-10, 1000,
-                                jacobi=False)
+    A = _matrix(channel)
+    p1, r1 = ppe.solve_pressure(A, b, z, 1e-10, 1000)
+    p2, r2 = ppe.solve_pressure(A, b, z, 1e-10, 1000, jacobi=False)
     assert float(r1) <= 1e-10 and float(r2) <= 1e-10
     assert float(jnp.abs(p1 - p2).max()) <= 1e-8 * float(jnp.abs(p1).max())
 
@@ -171,12 +213,10 @@ def test_cg_warm_start_from_solution(channel):
     rng = np.random.default_rng(4)
     b = ppe.ppe_rhs(jnp.asarray(rng.standard_normal(channel.case.n)), 1e-3, channel.psi,
                     channel.a, channel.active)
-    p, _ = ppe.solve_pressure(channel.pairs, channel.weights, channel.active, b,
-                              jnp.zeros(channel.case.n), 1e-10, 1000)
-    k = int(ppe.count_cg_iterations(channel.pairs, channel.weights, channel.active, b, p, 1e-8,
-                                    1000))
-    k0 = int(ppe.count_cg_iterations(channel.pairs, channel.weights, channel.active, b,
-                                     jnp.zeros(channel.case.n), 1e-8, 1000))
+    A = _matrix(channel)
+    p, _ = ppe.solve_pressure(A, b, jnp.zeros(channel.case.n), 1e-10, 1000)
+    k = int(ppe.count_cg_iterations(A, b, p, 1e-8, 1000))
+    k0 = int(ppe.count_cg_iterations(A, b, jnp.zeros(channel.case.n), 1e-8, 1000))
     # starting from a solution accurate to 1e-10 the 1e-8 criterion holds at once
     assert k == 0 and k0 > 5
 
@@ -236,7 +276,7 @@ def test_projection_of_manufactured_field():
     rho_plus = 1.0 - dt * div0  # eq (23) with rho = 1
     w = ppe.ppe_weights(pairs, psi, rho_plus, active)
     b = ppe.ppe_rhs(div0, dt, psi, a, active)
-    p, res = ppe.solve_pressure(pairs, w, active, b, jnp.zeros(n), 1e-10, 2000)
+    p, res = ppe.solve_pressure(ppe.assemble_ppe(pairs, w, active), b, jnp.zeros(n), 1e-10, 2000)
     assert float(res) <= 1e-10
     u1 = u - dt * operators.gradient(pairs, p, psi, a_inv) / rho_plus[:, None]  # eq (25)
     div1 = operators.divergence(pairs, u1, psi, a_inv)

@@ -265,3 +265,47 @@ def test_bad_sweep_input_is_rejected_before_compiling(args, message, tmp_path, c
     err = capsys.readouterr().err
     assert message in err, err
     assert not (tmp_path / "sweep.h5").exists()
+
+
+def test_cli_sweep_interrupted_then_resumed_equals_uninterrupted(tmp_path, capsys, monkeypatch):
+    """A sweep stopped by Ctrl-C keeps its accepted steps (sweep.h5 with status 'interrupted' and
+    sweep_checkpoint.npz) and ``--resume`` finishes it with the same result as one run without a
+    stop. The resumed run reallocates the neighbour lists at the saved states; only the padding of
+    the lists changes, so the pair sums, and hence the results, agree to rounding (1e-12)."""
+    args = ("--param", "V=3,30", "--steps", "6", "--set", "steps_per_chunk=2",
+            "--set", "checkpoint_every=1")
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    assert _cli_sweep(full, *args) == 0, capsys.readouterr().err
+    real = calibrate.run_sweep
+
+    def stopped_after_two_chunks(*a, on_chunk=None, **kw):
+        seen = []
+
+        def chunk(info):
+            on_chunk(info)
+            seen.append(info)
+            if len(seen) == 2:
+                raise KeyboardInterrupt
+
+        return real(*a, on_chunk=chunk, **kw)
+
+    monkeypatch.setattr(calibrate, "run_sweep", stopped_after_two_chunks)
+    capsys.readouterr()
+    assert _cli_sweep(cut, *args) == 130
+    with h5py.File(cut / "sweep.h5", "r") as f:
+        assert f.attrs["status"] == "interrupted"
+        assert f["bodies/t"].shape == (2, 5)  # the initial state and the 4 accepted steps
+    assert (cut / "sweep_checkpoint.npz").exists()
+    monkeypatch.setattr(calibrate, "run_sweep", real)
+    # another configuration is refused before anything compiles, naming what differs
+    assert _cli_sweep(cut, "--param", "V=3,31", *args[2:], "--resume") == 2
+    assert "another configuration" in capsys.readouterr().err
+    assert _cli_sweep(cut, *args, "--resume") == 0, capsys.readouterr().err
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["status"] == "complete" and summary["steps"] == [6, 6]
+    with h5py.File(full / "sweep.h5", "r") as a, h5py.File(cut / "sweep.h5", "r") as b:
+        assert b.attrs["status"] == "complete"
+        for k in ("bodies/t", "bodies/x", "bodies/y", "bodies/u", "bodies/v", "bodies/omega",
+                  "series/dt", "series/u_max"):
+            assert a[k].shape == b[k].shape == (2, 7, 1)[:a[k].ndim], k
+            np.testing.assert_allclose(b[k][()], a[k][()], rtol=1e-12, atol=1e-14, err_msg=k)

@@ -1,7 +1,11 @@
 """Beyond the paper: many discs settling together in a closed box, kept apart by the repulsion (27).
 
 Usage: python experiments/suspension/run.py [settle|cost|all] [--n 20] [--res 6]
+                                            [--spacing 2] [--cr 0.5] [--t-end 30]
 then   python experiments/suspension/plot.py
+The close-packed pair of runs: ``settle --spacing 1.4 --cr 0.5 --t-end 20`` and the same with
+``--cr 0`` (no repulsion), which start with 0.4 d = 2.4 dp between neighbouring surfaces, inside the
+repulsion's range (2h = 2.66 dp).
 settle: one run of ``--n`` discs (D = 1.5, Rep = 40, c_r = 0.5) to t_end, recording every disc's
 path and the smallest surface gap between any two discs at every step.
 cost: time per step (after compilation and a 20-step warm-up, 20 steps) against the number of
@@ -44,10 +48,13 @@ def min_gap(x, y):
     return r.min(axis=(1, 2)) - 1.0
 
 
-def settle(n, res, t_end):
+def settle(n, res, t_end, spacing=2.0, repulsion=0.5):
     tag = f"n{n}_res{res:g}"
+    if spacing != 2.0 or repulsion != 0.5:
+        tag += f"_s{spacing:g}_cr{repulsion:g}"
     num = Numerics()
-    case = suspension.build(n_bodies=n, resolution=res, t_end=t_end, numerics=num)
+    case = suspension.build(n_bodies=n, resolution=res, t_end=t_end, spacing=spacing,
+                            repulsion=repulsion, numerics=num)
     out = os.path.join(RUNS, tag)
     t0 = time.perf_counter()
     run_case(case, num, out, t_end=t_end, steps_per_chunk=25, frame_every=4,
@@ -57,6 +64,7 @@ def settle(n, res, t_end):
     t, x, y = d["bodies/t"], d["bodies/x"], d["bodies/y"]
     gap = min_gap(x, y)
     info = {"tag": tag, "n_bodies": n, "resolution": res, "n_particles": case.n,
+            "spacing": spacing, "repulsion": repulsion,
             "box": list(map(float, case.box)), "steps": int(len(t)), "t_end": float(t[-1]),
             "wall_seconds": wall, "ms_per_step": 1e3 * wall / len(t),
             "min_gap_over_d": float(gap.min()), "min_gap_over_dp": float(gap.min() * res),
@@ -116,9 +124,11 @@ def main(argv=None):
     p.add_argument("--n", type=int, default=20)
     p.add_argument("--res", type=float, default=6.0)
     p.add_argument("--t-end", type=float, default=30.0)
+    p.add_argument("--spacing", type=float, default=2.0, help="initial centre spacing / d")
+    p.add_argument("--cr", type=float, default=0.5, help="repulsion coefficient c_r (eq 27)")
     a = p.parse_args(argv)
     if a.what in ("settle", "all"):
-        settle(a.n, a.res, a.t_end)
+        settle(a.n, a.res, a.t_end, a.spacing, a.cr)
     if a.what in ("cost", "all"):
         cost((5, 10, 20), a.res)
 
