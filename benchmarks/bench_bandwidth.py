@@ -9,8 +9,8 @@ particles across, length set by the size), weights of ``ppe_weights`` built once
 inside one jitted ``lax.fori_loop`` (so dispatch is excluded), best of ``--reps``:
 - ``pair``: ``jsph.ppe.ppe_apply``, A p = sum_j w_ij (p_i - p_j) as a ``segment_sum`` (a
   scatter-add) over the compacted, i-sorted pair buffer;
-- ``ell``: ``jsph.ppe.ppe_matvec`` on ``assemble_ppe``'s row layout (what the time step's CG uses):
-  A p = d_i p_i - sum_k w_ik p_nbr(i,k), a gather and a row sum.
+- ``ell``: ``jsph.ppe.ppe_matvec`` on ``assemble_ppe`` of the time step's row-layout pairs (what
+  its CG uses): A p = d_i p_i - sum_k w_ik p_nbr(i,k), a gather and a row sum.
 Bytes per matvec, two models: ``compulsory`` = the layout's index and weight arrays streamed once
 plus p read and A p written once per particle (plus the diagonal for ``ell``: the least traffic
 any implementation of that layout needs); ``with_gathers`` adds one p load per stored pair (two
@@ -60,6 +60,7 @@ def main(argv=None):
     from jsph import operators, ppe
     from jsph.config import Numerics
     from jsph.phases import WALL
+    from jsph.pairs import pair_geometry, support_capacity
     from jsph.provenance import machine_info
     from jsph.step import make_stepper
 
@@ -113,14 +114,20 @@ def main(argv=None):
         st = make_stepper(case, numerics)
         s0 = st.init(case.params)
         nbrs = st.allocate(s0)
-        pairs = jax.jit(st.geometry)(s0.r, nbrs)
+        # the pair form on jax-md's list compacted to the in-support pairs (i-sorted, the
+        # layout before the row layout); the row layout as the time step builds it
+        cap = support_capacity(int(nbrs.idx.shape[1]), st.h, numerics.skin * case.dp)
+        pairs = jax.jit(lambda r, idx: pair_geometry(r, idx, st.displacement, st.h,
+                                                      capacity=cap))(s0.r, nbrs.idx)
         active = jnp.asarray(case.kind != WALL)
         psi = operators.number_density(pairs, case.n, st.h)
         w = jax.jit(ppe.ppe_weights)(pairs, psi, s0.rho, active)
         n_pairs = int(pairs.i.shape[0])
         n_live = int(jnp.sum(w != 0))
 
-        A = jax.jit(ppe.assemble_ppe)(pairs, w, active)
+        row_pairs = jax.jit(st.geometry)(s0.r, nbrs)
+        A = jax.jit(ppe.assemble_ppe)(row_pairs, ppe.ppe_weights(row_pairs, psi, s0.rho, active),
+                                      active)
         assert not bool(A.overflow)
         x0 = jnp.asarray(np.random.default_rng(2).random(case.n), dtype=s0.r.dtype)
         fs = w.dtype.itemsize
@@ -164,7 +171,7 @@ def main(argv=None):
         row["speedup_ell_over_pair"] = (row["pair"]["seconds_per_matvec"]
                                         / row["ell"]["seconds_per_matvec"])
         results.append(row)
-        del pairs, w, A, nbrs, s0, st, many
+        del pairs, row_pairs, w, A, nbrs, s0, st, many
 
     info = machine_info()
     info["precision"] = a.precision

@@ -3,10 +3,19 @@
 Contract: ``make_neighbor_fns`` wraps ``jax_md.space.periodic`` and ``jax_md.partition`` (sparse format,
 both directions of every pair listed, padding index N). ``pair_geometry`` turns a neighbour list and
 positions into a :class:`Pairs` pytree with kernel values, masked so padded and out-of-support pairs
-contribute exactly zero. All per-particle sums are ``segment_sum`` over ``Pairs.i``.
+contribute exactly zero. All per-particle sums go through :func:`pair_sum`.
+
+Layouts: the time step uses the row layout (``width`` given): the in-support pairs of particle i
+fill the slots i * width ... (i + 1) * width - 1 of the buffer, padded with masked self-pairs, so a
+per-particle sum is a reshape to (N, width) and a row sum, with no scatter-add (on XLA:CPU a
+``segment_sum`` is a serial scatter; the row sum of the same data ran 3-4x faster, see
+benchmarks/bench_bandwidth.py). Without ``width`` the pairs are jax-md's list (or, with
+``capacity``, its in-support part compacted in order) and sums are ``segment_sum`` over ``i``.
 """
 
 from __future__ import annotations
+
+import math
 
 import equinox as eqx
 import jax
@@ -23,7 +32,8 @@ class Pairs(eqx.Module):
     i, j: (P,) int particle indices (padded pairs point at N and have mask False);
     x_ij: (P, 2) minimum-image r_i - r_j; r: (P,) |x_ij| (1 on masked pairs);
     mask: (P,) bool, True for 0 < r < 3h; w, dw: quintic W and dW/dr; wc: cubic W (colour, eq 6);
-    overflow: () bool, the compacted buffer was too small; sorted: i is non-decreasing.
+    overflow: () bool, the compacted buffer (or a row) was too small; sorted: i is non-decreasing;
+    width: slots per row in the row layout (then i = repeat(arange(N), width)), None otherwise.
     """
 
     i: jax.Array
@@ -36,6 +46,7 @@ class Pairs(eqx.Module):
     wc: jax.Array
     overflow: jax.Array
     sorted: bool = eqx.field(static=True, default=False)
+    width: int | None = eqx.field(static=True, default=None)
 
     @property
     def grad_w(self):
@@ -82,13 +93,25 @@ def support_capacity(max_occupancy: int, h, skin) -> int:
     return int(max_occupancy * min(1.0, 1.1 * frac)) + 1
 
 
-def pair_geometry(positions, idx, displacement, h, capacity: int | None = None) -> Pairs:
+def row_width(capacity: int, n: int) -> int:
+    """Slots per row of the row layout for an in-support buffer of ``capacity`` pairs
+    (:func:`support_capacity`): capacity / N, about 1.4-1.6 x the mean in-support neighbour count.
+    The widest rows exceed the mean: measured at t = 0, 49 in-support neighbours against a mean of
+    37 round the concentric rings of a disc at d/dp 6 (width 63), 44 against 42.5 on a lattice
+    (width 71). It grows with every reallocation of the neighbour list."""
+    return max(1, int(math.ceil(capacity / max(n, 1))))
+
+
+def pair_geometry(positions, idx, displacement, h, capacity: int | None = None,
+                  width: int | None = None) -> Pairs:
     """Pair vectors and kernels for a jax-md sparse index array ``idx`` (2, P).
 
     jax-md lists the pairs sorted by its sender row ``idx[1]``, which we call i. With ``capacity``
     the pairs inside the support (r < 3h) are compacted, in order, into a buffer of that static
-    size, so every later sum runs over in-support pairs only (about half the list); ``overflow``
-    is set when they do not fit, and the host then reallocates.
+    size, so every later sum runs over in-support pairs only (about half the list); with
+    ``width`` they go into the row layout (N rows of ``width`` slots; the rank of a pair among
+    the in-support pairs of its row is its slot). ``overflow`` is set when they do not fit, and
+    the host then reallocates.
     """
     n = positions.shape[0]
     i, j = idx[1], idx[0]
@@ -105,7 +128,17 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None) 
 
     ii, jj, x_ij, r2, mask = geo(i, j)
     overflow = jnp.zeros((), bool)
-    if capacity is not None:
+    if width is not None:
+        one = mask.astype(jnp.int32)
+        counts = jax.ops.segment_sum(one, ii, num_segments=n, indices_are_sorted=True)
+        first = jnp.cumsum(counts) - counts  # in-support pairs in the rows before i
+        slot = jnp.cumsum(one) - 1 - first[ii]
+        row = jnp.where(mask & (slot < width), ii, n)  # row n is out of range: dropped
+        own = jnp.broadcast_to(jnp.arange(n, dtype=ii.dtype)[:, None], (n, width))
+        cj = own.at[row, slot].set(jj.astype(ii.dtype), mode="drop")
+        overflow = jnp.max(counts, initial=0) > width
+        ii, jj, x_ij, r2, mask = geo(own.reshape(-1), cj.reshape(-1))
+    elif capacity is not None:
         pos = jnp.cumsum(mask) - 1
         target = jnp.where(mask, pos, capacity)  # out-of-range targets are dropped
         fill = jnp.full((capacity,), n - 1, dtype=ii.dtype)
@@ -119,10 +152,13 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None) 
     dw = jnp.where(mask, kernels.quintic_dw(r, h), 0.0)
     wc = jnp.where(mask, kernels.cubic_w(r, h), 0.0)
     return Pairs(i=ii, j=jj, x_ij=x_ij, r=r, mask=mask, w=w, dw=dw, wc=wc, overflow=overflow,
-                 sorted=capacity is not None)
+                 sorted=capacity is not None or width is not None, width=width)
 
 
 def pair_sum(pairs: Pairs, values, n):
-    """sum_j values_ij into particle i: segment_sum over Pairs.i (values zero on masked pairs)."""
+    """sum_j values_ij into particle i (values zero on masked pairs): a row sum in the row
+    layout, otherwise segment_sum over Pairs.i."""
+    if pairs.width is not None:
+        return jnp.sum(values.reshape((n, pairs.width) + values.shape[1:]), axis=1)
     return jax.ops.segment_sum(values, pairs.i, num_segments=n,
                                indices_are_sorted=pairs.sorted)

@@ -7,11 +7,11 @@ row-major (ELL) layout, :class:`PPEMatrix`, whose product is a gather and a row 
 ``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` (implicitly differentiated) on it with a
 Jacobi preconditioner and a warm start, and reports the true residual.
 
-Why the row layout: on CPU the pair form's ``segment_sum`` is a scatter-add that XLA runs serially,
-so one product cost about 2x the row layout's gather-and-reduce (benchmarks/bench_bandwidth.py
-measures both). The ELL width (slots per row) is static: :func:`ell_width` derives it from the
-compacted pair buffer, so a neighbour-list reallocation, which the host does when ``overflow`` is
-set, also widens the rows.
+Why the row layout: on CPU the pair form's ``segment_sum`` is a scatter-add that XLA runs serially;
+the row layout's gather-and-reduce of the same operator ran 3.7x faster at 60k particles and 2.8x
+at 200k (benchmarks/bench_bandwidth.py). The time step builds its pairs in that layout already
+(``jsph.pairs.pair_geometry(..., width=...)``), so assembling is a reshape; other pairs are
+scattered into rows of :func:`ell_width` slots, and ``overflow`` reports a row that does not fit.
 """
 
 from __future__ import annotations
@@ -95,13 +95,21 @@ def ell_width(pairs: Pairs, n: int) -> int:
 def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPEMatrix:
     """Pack the pair weights of eq (24) into :class:`PPEMatrix` (once per step).
 
-    A pair's slot in its row is its rank among the coupled pairs (both ends active) of that row:
-    with the i-sorted compacted buffer (``pairs.sorted``) that is its position minus the row's
-    start; otherwise the pairs are stably sorted by row first.
+    Pairs in the row layout of the time step (``pairs.width``) are reshaped as they are (wall
+    pairs get weight 0). Otherwise a pair's slot in its row is its rank among the coupled pairs
+    (both ends active) of that row: with the i-sorted compacted buffer (``pairs.sorted``) that is
+    its position minus the row's start; unsorted pairs are stably sorted by row first.
     """
     n = active.shape[0]
-    width = ell_width(pairs, n) if width is None else int(width)
     coupled = pairs.mask & active[pairs.i] & active[pairs.j]
+    if pairs.width is not None and width is None:  # the pairs are in row layout already
+        k = pairs.width
+        w_ell = jnp.where(coupled, weights, 0.0).reshape(n, k)
+        nbr = jnp.where(coupled, pairs.j, pairs.i).reshape(n, k)
+        d = jnp.sum(w_ell, axis=1)
+        return PPEMatrix(nbr=nbr, w=w_ell, diag=jnp.where(active & (d > 0), d, 1.0),
+                         active=active, overflow=jnp.zeros((), bool))
+    width = ell_width(pairs, n) if width is None else int(width)
     i, j, w = pairs.i, pairs.j, jnp.where(coupled, weights, 0.0)
     if not pairs.sorted:
         order = jnp.argsort(jnp.where(coupled, i, n), stable=True)

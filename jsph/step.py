@@ -18,7 +18,8 @@ import numpy as np
 from jsph import operators, phases, ppe, rigid, walls
 from jsph.case import Case, Params
 from jsph.config import Numerics
-from jsph.pairs import make_neighbor_fns, make_space, pair_geometry, pair_sum, support_capacity
+from jsph.pairs import (make_neighbor_fns, make_space, pair_geometry, pair_sum, row_width,
+                        support_capacity)
 from jsph.phases import FLUID, SOLID, WALL
 
 
@@ -128,7 +129,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
 
     def geometry(r, nbrs):
         cap = support_capacity(int(nbrs.idx.shape[1]), h, skin)
-        return pair_geometry(r, nbrs.idx, displacement, h, capacity=cap)
+        return pair_geometry(r, nbrs.idx, displacement, h, width=row_width(cap, n))
 
     def kernel_sums(pairs):
         psi = operators.number_density(pairs, n, h)
