@@ -6,14 +6,18 @@ and Re_p = 2 instead of 39.1, so the viscous limit of eq (18) keeps dt near 0.00
 settles only ~0.15 d in 1000 steps (t ~ 6.4): it stays clear of the walls and every step is an
 ordinary one. Float64.
 
-Two modes, each in its own subprocess (so their memory peaks do not mix):
+Three modes, each in its own subprocess (so their memory peaks do not mix):
 
-* ``forward``: ``jax.jit`` of the rollout returning loss(V) = final height y of the disc after
-  ``--steps`` steps of ``jsph.calibrate.trajectory_fn(..., checkpoint=True)`` (the same rollout
-  the gradient differentiates) and the per-step diagnostics (a few scalars per step);
+* ``forward``: ``jax.jit`` of the plain rollout (``trajectory_fn(..., checkpoint=False)``, what
+  a forward run costs) returning loss(V) = final height y of the disc after ``--steps`` steps
+  and the per-step diagnostics (a few scalars per step);
 * ``gradient``: ``jax.jit(jax.grad(loss))``, reverse mode w.r.t. the viscosity ratio V through
-  the checkpointed ``lax.scan`` (each step rematerialised in the backward pass, the CG solves
-  implicitly differentiated).
+  the checkpointed ``lax.scan`` (two-level sqrt(n) segments, each step rematerialised in the
+  backward pass, the CG solves implicitly differentiated), with the default light carries (the
+  neighbour index array is rebuilt on replay instead of stored);
+* ``gradient_full``: the same with ``light_carry=False`` (full carries stored), and
+  ``gradient_segments`` with ``light_carry="segments"`` (light segment carries, full step
+  carries), for comparison.
 
 For each mode: compile time (``lower(...).compile()``), the run time of one call of the compiled
 function (``block_until_ready``; one call of 1000 steps is long enough that dispatch is noise;
@@ -21,7 +25,7 @@ function (``block_until_ready``; one call of 1000 steps is long enough that disp
 ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` after the run minus its value after compiling
 (growth of the peak caused by running; 0 would mean the run stayed below the compile peak), and
 XLA's ``compiled.memory_analysis()`` (argument, output, temporary and generated-code bytes; the
-temporaries hold what the backward pass keeps, one carry per step with checkpointing).
+temporaries hold what the backward pass keeps: about 2 sqrt(steps) carries).
 
 Usage:
   python benchmarks/bench_grad.py                        # 1000 steps, writes results JSON
@@ -64,7 +68,11 @@ def worker(args):
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
 
     case = sdd.build(**CASE)
-    _, nbrs, traj = trajectory_fn(case, Numerics(), args.steps, checkpoint=True)
+    _, nbrs, traj = trajectory_fn(case, Numerics(), args.steps,
+                                  checkpoint=args.mode != "forward",
+                                  light_carry={"gradient_full": False,
+                                               "gradient_segments": "segments"}.get(args.mode,
+                                                                                    True))
 
     def run(v):
         (s, _), d = traj(set_param(case.params, "viscosity_ratio", v), nbrs)
@@ -119,13 +127,14 @@ def main(argv=None):
     ap.add_argument("--machine", default="cpu2core", help="name in the output file")
     ap.add_argument("--out-dir", default=os.path.join(HERE, "results"))
     ap.add_argument("--no-save", action="store_true")
-    ap.add_argument("--worker", choices=("forward", "gradient"), dest="mode", default=None)
+    ap.add_argument("--worker", choices=("forward", "gradient", "gradient_full", "gradient_segments"),
+                    dest="mode", default=None)
     args = ap.parse_args(argv)
     if args.mode:
         worker(args)
         return 0
     results = {}
-    for mode in ("forward", "gradient"):
+    for mode in ("forward", "gradient", "gradient_full", "gradient_segments"):
         t0 = time.perf_counter()
         p = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", mode,
                             "--steps", str(args.steps), "--repeats", str(args.repeats)],
@@ -136,15 +145,17 @@ def main(argv=None):
         line = [x for x in p.stdout.splitlines() if x.startswith("RESULT ")][-1]
         results[mode] = json.loads(line[len("RESULT "):])
         print(f"{mode}: done in {time.perf_counter() - t0:.1f} s", flush=True)
-    f, g = results["forward"], results["gradient"]
+    f, g, gf = results["forward"], results["gradient"], results["gradient_full"]
     mf, mg = f["memory_analysis"], g["memory_analysis"]
     tf, tg = mf.get("temp_size_in_bytes"), mg.get("temp_size_in_bytes")
+    tgf = gf["memory_analysis"].get("temp_size_in_bytes")
     summary = dict(
         generated=time.strftime("%Y-%m-%d %H:%M:%S"), machine_name=args.machine,
         jax=f["machine"]["jax"], jaxlib=f["machine"]["jaxlib"], precision="float64",
         case="sdd builder, " + ", ".join(f"{k}={v}" for k, v in CASE.items()) + f", V={V0}",
         n_particles=f["n_particles"], steps=args.steps,
-        loss="final height y of the disc; gradient d y / d V (reverse mode, checkpointed scan)",
+        loss="final height y of the disc; gradient d y / d V (reverse mode, checkpointed scan, "
+             "light carries); forward = plain scan",
         forward_s=f["run_s"], gradient_s=g["run_s"], time_ratio=g["run_s"] / f["run_s"],
         load_average_1min=[f["load_average_start"][0], g["load_average_end"][0]],
         forward_compile_s=f["compile_s"], gradient_compile_s=g["compile_s"],
@@ -156,6 +167,17 @@ def main(argv=None):
         gradient_rss_peak_mib=g["rss_peak_after_run_mib"],
         forward_temp_bytes=tf, gradient_temp_bytes=tg,
         temp_ratio=(tg / tf) if tf else None,
+        full_carry=dict(gradient_s=gf["run_s"], time_ratio=gf["run_s"] / f["run_s"],
+                        gradient_temp_bytes=tgf, temp_ratio=(tgf / tf) if tf else None,
+                        gradient_rss_peak_mib=gf["rss_peak_after_run_mib"],
+                        value=gf["value"]),
+        segments_light=dict(gradient_s=results["gradient_segments"]["run_s"],
+                            time_ratio=results["gradient_segments"]["run_s"] / f["run_s"],
+                            gradient_temp_bytes=results["gradient_segments"]["memory_analysis"]
+                            .get("temp_size_in_bytes"),
+                            temp_ratio=(results["gradient_segments"]["memory_analysis"]
+                                        .get("temp_size_in_bytes") / tf) if tf else None,
+                            value=results["gradient_segments"]["value"]),
         value_forward=f["value"], value_gradient=g["value"],
         trajectory={k: f[k] for k in ("dt_min", "dt_max", "t_final", "y_initial", "y_final",
                                       "overflow", "all_finite")},
@@ -171,7 +193,9 @@ def main(argv=None):
           f"{summary['temp_ratio'] or float('nan'):.1f}, RSS growth "
           f"{summary['rss_growth_ratio'] or float('nan'):.1f}; n = {summary['n_particles']}, "
           f"{args.steps} steps, y: {f['y_initial']} -> {f['y_final']:.4f}, "
-          f"dy/dV = {g['value']:.4g}")
+          f"dy/dV = {g['value']:.4g} (full carries: {gf['value']:.4g}, time "
+          f"{summary['full_carry']['time_ratio']:.2f}, XLA temp "
+          f"{summary['full_carry']['temp_ratio'] or float('nan'):.1f})")
     if not args.no_save:
         os.makedirs(args.out_dir, exist_ok=True)
         path = os.path.join(args.out_dir, f"grad_{args.machine}_float64.json")

@@ -46,11 +46,13 @@ def set_param(params: Params, name: str, value) -> Params:
     return eqx.tree_at(lambda p: getattr(p, name), params, new)
 
 
-def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoint: bool = True):
-    """(stepper, nbrs0, f) with f(params, nbrs) -> ((state, nbrs), diag) over n_steps steps."""
+def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoint: bool = True,
+                  light_carry: bool = True):
+    """(stepper, nbrs0, f) with f(params, nbrs) -> ((state, nbrs), diag) over n_steps steps
+    (``checkpoint``, ``light_carry``: see :func:`jsph.step.make_rollout`)."""
     stepper = make_stepper(case, numerics)
     nbrs0 = stepper.allocate()
-    rollout = make_rollout(stepper, n_steps, checkpoint=checkpoint)
+    rollout = make_rollout(stepper, n_steps, checkpoint=checkpoint, light_carry=light_carry)
 
     def f(params: Params, nbrs):
         s0 = stepper.init(params, nbrs)

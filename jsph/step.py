@@ -76,7 +76,9 @@ class Diagnostics(eqx.Module):
 @dataclasses.dataclass(frozen=True)
 class Stepper:
     """Pure functions of one case: ``init(params) -> State``, ``step(carry, params)``,
-    ``allocate(state, extra_capacity=0) -> nbrs`` (host only; extra slots per particle)."""
+    ``allocate(state, extra_capacity=0) -> nbrs`` (host only; extra slots per particle),
+    ``rebuild(nbrs_like, reference_position, error) -> nbrs`` (jittable; see
+    :func:`make_rollout`)."""
 
     init: Callable
     step: Callable
@@ -85,6 +87,7 @@ class Stepper:
     geometry: Callable
     numerics: Numerics
     h: float
+    rebuild: Callable | None = None
 
 
 def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callable | None = None
@@ -111,6 +114,17 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     offset = jnp.asarray(pad)
     displacement, _ = make_space(nl_box, tuple(periodic))
     nbr_fns = make_neighbor_fns(displacement, nl_box, support, skin, numerics.capacity_multiplier)
+    # the same list radius (support + skin) with threshold 0: jax-md then always rebuilds
+    always_fns = make_neighbor_fns(displacement, nl_box, support + skin, 0.0,
+                                   numerics.capacity_multiplier)
+
+    def rebuild(like, reference_position, error):
+        """The neighbour list that jax-md built at ``reference_position``: a forced rebuild there
+        with the static sizes of ``like`` (its arrays are not read), so the index array need not be
+        stored to be recovered. The build is deterministic, so idx comes back identical."""
+        blank = dataclasses.replace(like, idx=jnp.zeros(like.idx.shape, like.idx.dtype),
+                                    reference_position=reference_position, error=error)
+        return always_fns.update(reference_position, blank)
 
     kind = jnp.asarray(case.kind)
     body = jnp.asarray(case.body)
@@ -343,11 +357,11 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return (new, nbrs), diag
 
     return Stepper(init=init, step=step, allocate=allocate, displacement=displacement,
-                   geometry=geometry, numerics=numerics, h=h)
+                   geometry=geometry, numerics=numerics, h=h, rebuild=rebuild)
 
 
 def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
-                 segment: int | None = None):
+                 segment: int | None = None, light_carry: bool | str = True):
     """``rollout(state, nbrs, params) -> ((state, nbrs), diag)``: n_steps steps with lax.scan.
 
     Differentiable end to end (the CG solve is implicitly differentiated). With ``checkpoint``
@@ -355,30 +369,57 @@ def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
     (default about sqrt(n_steps)), each segment and each step wrapped in ``jax.checkpoint``, so
     reverse mode stores one carry per segment plus one per step of the segment being replayed,
     about 2 sqrt(n_steps) carries instead of n_steps, at the price of one extra forward pass.
+
+    ``light_carry`` (default): a stored carry keeps the neighbour list without its index array
+    (2 x capacity integers, most of a carry's bytes), only the positions it was built at and its
+    error code; the replay rebuilds the list there (``stepper.rebuild``: same positions, same
+    build, same idx), at the cost of one neighbour build per replayed step and segment.
+    ``light_carry="segments"`` does this for the segment carries only (fewer rebuilds, the step
+    carries of the segment being replayed stored in full); ``False`` stores full carries.
+    Measured (benchmarks/bench_grad.py, 828 particles, 1000 steps) in the benchmarks README.
     """
+    if light_carry not in (True, False, "segments"):
+        raise ValueError(f"light_carry = {light_carry!r}: allowed True, False or 'segments'")
     body = stepper.step
-    if checkpoint:
-        body = jax.checkpoint(body)
     if segment is not None and int(segment) < 1:
         raise ValueError(f"segment = {segment!r} must be a positive number of steps")
     seg = int(segment) if segment is not None else max(1, int(round(n_steps ** 0.5)))
+    light = checkpoint and light_carry is not False and stepper.rebuild is not None
+
+    def remat(fn, light=light):
+        """jax.checkpoint of ``fn(carry, x)``; with ``light`` the saved input is the carry less
+        the neighbour index array."""
+        if not light:
+            return jax.checkpoint(fn)
+
+        def g(carry, x):
+            state, nbrs = carry
+
+            @jax.checkpoint
+            def inner(state, reference_position, error, x):
+                return fn((state, stepper.rebuild(nbrs, reference_position, error)), x)
+
+            return inner(state, nbrs.reference_position, nbrs.error, x)
+
+        return g
 
     def rollout(state, nbrs, params):
         def f(carry, _):
             return body(carry, params)
 
+        step_fn = remat(f, light and light_carry is True) if checkpoint else f
         if not checkpoint or seg <= 1 or n_steps < 2 * seg:
-            return jax.lax.scan(f, (state, nbrs), None, length=n_steps)
+            return jax.lax.scan(step_fn, (state, nbrs), None, length=n_steps)
         n_seg, rem = divmod(n_steps, seg)
 
-        @jax.checkpoint
+        @remat
         def run_segment(carry, _):
-            return jax.lax.scan(f, carry, None, length=seg)
+            return jax.lax.scan(step_fn, carry, None, length=seg)
 
         carry, diag = jax.lax.scan(run_segment, (state, nbrs), None, length=n_seg)
         diag = jax.tree_util.tree_map(lambda x: x.reshape((n_seg * seg,) + x.shape[2:]), diag)
         if rem:
-            carry, d2 = jax.lax.scan(f, carry, None, length=rem)
+            carry, d2 = jax.lax.scan(step_fn, carry, None, length=rem)
             diag = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b]), diag, d2)
         return carry, diag
 

@@ -146,3 +146,41 @@ def test_gradient_wrt_initial_position_and_density_ratio_matches_finite_differen
     # moving the start moves the end by about as much (d x_end / d x_0 ~ 1)
     assert 5.0 < g[0] < 15.0, g
     assert g[1] < 0  # a heavier disc falls faster
+
+
+def test_light_carry_checkpointing_gives_the_same_gradient_with_less_memory():
+    """make_rollout(light_carry=True) stores carries without the neighbour index array and
+    rebuilds it at the stored reference positions on replay: the list must come back identical
+    (same positions, same deterministic build), so the gradient equals the one with full carries
+    to roundoff, while XLA's temporary buffers shrink (float64)."""
+    disc = ({"shape": "disc", "center": (2.0, 3.0), "radius": 0.5, "V": 10.0, "D": 1.5},)
+    case = build_box("light", 4.0, 5.0, 1 / 6, 39.1, WALLS, gravity=(0.0, -1.0), bodies=disc)
+    stepper = make_stepper(case, Numerics())
+    nbrs = stepper.allocate()
+    s0 = stepper.init(case.params, nbrs)
+    n_steps = 36  # 6 segments of 6 steps
+
+    def make_loss(light):
+        rollout = make_rollout(stepper, n_steps, light_carry=light)
+
+        def loss(v):
+            params = set_param(case.params, "viscosity_ratio", v)
+            (s, nb), _ = rollout(s0, nbrs, params)
+            return 100.0 * s.body_u[0, 1] + s.body_x[0, 1], nb
+        return loss
+
+    v0 = jnp.asarray(10.0)
+    out = {}
+    for light in (True, False):
+        g = jax.jit(jax.value_and_grad(make_loss(light), has_aux=True))
+        mem = g.lower(v0).compile().memory_analysis()
+        (val, nb), grad = g(v0)
+        out[light] = (float(val), float(grad), nb, mem.temp_size_in_bytes)
+    (vl, gl, nbl, ml), (vh, gh, nbh, mh) = out[True], out[False]
+    # the list was rebuilt during the run, so the replays really had to rebuild a moved list
+    assert float(jnp.max(jnp.abs(nbh.reference_position - nbrs.reference_position))) > 0
+    assert np.array_equal(np.asarray(nbl.idx), np.asarray(nbh.idx))
+    assert vl == vh
+    # same arithmetic on identical inputs; 1e-12 allows for XLA fusing the two programs differently
+    assert abs(gl - gh) <= 1e-12 * abs(gh), (gl, gh)
+    assert ml < mh, (ml, mh)

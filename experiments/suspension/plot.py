@@ -46,7 +46,7 @@ def main():
              "Discs of diameter d = 1 on a jittered square arrangement, D = 1.5, Rep = 40, "
              "V = 100, WHM, `Numerics` defaults; float64 on the 2-core CPU. Reproduce: "
              "`python experiments/suspension/run.py all`, the close-packed pair with "
-             "`run.py settle --spacing 1.4 --t-end 20 --cr 0.5` and `--cr 0`, then "
+             "`run.py settle --spacing 1.4 --t-end 20 --cr C` for C = 0, 0.5, 4, 30, then "
              "`python experiments/suspension/plot.py`.", ""]
     infos = {}
     for p in sorted(glob.glob(os.path.join(RES, "n*_res*.json"))):
@@ -73,12 +73,15 @@ def main():
         name = "suspension.png" if info["tag"] == "n20_res6" else f"suspension_{info['tag']}.png"
         _figure(info, os.path.join(HERE, name))
         lines += [f"![{info['tag']}]({name})", ""]
-    with_r, without = infos.get("n20_res6_s1.4_cr0.5"), infos.get("n20_res6_s1.4_cr0")
-    if with_r and without:
+    packed = sorted((i for i in infos.values() if i.get("spacing") == 1.4),
+                    key=lambda i: i["repulsion"])
+    if packed:
         fig, ax = plt.subplots(figsize=(6, 4))
-        for info, lab in ((with_r, "c_r = 0.5"), (without, "c_r = 0 (no repulsion)")):
+        for info in packed:
             g = np.loadtxt(os.path.join(RES, f"{info['tag']}_gap.csv"), delimiter=",",
                            skiprows=1, ndmin=2)
+            lab = f"c_r = {info['repulsion']:g}" + (" (no repulsion)" if info["repulsion"] == 0
+                                                      else "")
             ax.plot(g[:, 0], g[:, 1] * info["resolution"], label=lab)
         ax.axhline(0, color="k", lw=1)
         ax.set(xlabel="t", ylabel="smallest surface gap / dp",
@@ -89,20 +92,31 @@ def main():
         fig.savefig(os.path.join(HERE, "suspension_repulsion.png"), dpi=110)
         plt.close(fig)
         lines += ["## With and without the repulsion (close-packed start)", "",
-                  "| c_r | smallest gap / dp | at t |", "|---|---|---|",
-                  f"| 0.5 | {with_r['min_gap_over_dp']:.2f} | {with_r['t_min_gap']:.1f} |",
-                  f"| 0 | {without['min_gap_over_dp']:.2f} | {without['t_min_gap']:.1f} |", "",
+                  "Same 20 discs started 1.4 d apart (0.4 d = 2.4 dp between neighbouring "
+                  "surfaces, inside the repulsion's range 2h = 2.66 dp), to t = 20, for several "
+                  "c_r.", "",
+                  "| c_r | smallest gap / dp | at t | ms per step |", "|---|---|---|---|"]
+        lines += [f"| {i['repulsion']:g} | {i['min_gap_over_dp']:.2f} | {i['t_min_gap']:.1f} | "
+                  f"{i['ms_per_step']:.0f} |" for i in packed]
+        lines += ["", "The discs drift together as they settle (the gap closes from 2.1 dp); without "
+                  "repulsion the closest pair overlaps before t = 20, each larger c_r holds it "
+                  "further apart, and at c_r = 30 (the value `calibrate_repulsion` found for a 1 dp "
+                  "minimum gap in DDD1) the gap turns round near 1 dp. For c_r <= 4 the gap was still "
+                  "closing at t = 20, so those minima are upper bounds for a longer run.", "",
                   "![gap with and without repulsion](suspension_repulsion.png)", ""]
+    with_r = [i for i in packed if i["repulsion"] > 0]
+    without = [i for i in packed if i["repulsion"] == 0]
     main_run = infos.get("n20_res6")
-    best = with_r or main_run
+    best = with_r[0] if with_r else main_run
     if best is not None:
         metrics = {}
-        if with_r:
-            metrics["smallest surface gap / dp, close-packed, c_r = 0.5"] = _gap_metric(
-                with_r, "no overlap (gap > 0) while the discs start inside the repulsion's range")
-        if without:
+        for i in with_r:
+            metrics[f"smallest surface gap / dp, close-packed, c_r = {i['repulsion']:g}"] = \
+                _gap_metric(i, "no overlap (gap > 0) while the discs start inside the "
+                               "repulsion's range")
+        for i in without:
             metrics["smallest surface gap / dp, close-packed, c_r = 0 (contrast)"] = {
-                "ours": without["min_gap_over_dp"], "reference": 0.0,
+                "ours": i["min_gap_over_dp"], "reference": 0.0,
                 "source": "no repulsion: shows what eq (27) prevents; not a target",
                 "rel_error": 0.0}
         if main_run:

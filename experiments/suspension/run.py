@@ -3,9 +3,9 @@
 Usage: python experiments/suspension/run.py [settle|cost|all] [--n 20] [--res 6]
                                             [--spacing 2] [--cr 0.5] [--t-end 30]
 then   python experiments/suspension/plot.py
-The close-packed pair of runs: ``settle --spacing 1.4 --cr 0.5 --t-end 20`` and the same with
-``--cr 0`` (no repulsion), which start with 0.4 d = 2.4 dp between neighbouring surfaces, inside the
-repulsion's range (2h = 2.66 dp).
+The close-packed runs: ``settle --spacing 1.4 --t-end 20 --cr C`` for C = 0 (no repulsion), 0.5,
+4 and 30, which start with 0.4 d = 2.4 dp between neighbouring surfaces, inside the repulsion's
+range (2h = 2.66 dp).
 settle: one run of ``--n`` discs (D = 1.5, Rep = 40, c_r = 0.5) to t_end, recording every disc's
 path and the smallest surface gap between any two discs at every step.
 cost: time per step (after compilation and a 20-step warm-up, 20 steps) against the number of
