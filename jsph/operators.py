@@ -1,7 +1,8 @@
 """Corrected SPH differential operators (paper eqs 13-17) and particle shifting (eq 20).
 
 Contract: every function takes a :class:`jsph.pairs.Pairs` and per-particle arrays of length N and
-returns per-particle arrays; sums run over pairs with ``segment_sum``. Tensors are (N, 2, 2).
+returns per-particle arrays; sums run over pairs with :func:`jsph.pairs.pair_sum` (a row sum in
+the time step's row layout, ``segment_sum`` otherwise). Tensors are (N, 2, 2).
 """
 
 from __future__ import annotations

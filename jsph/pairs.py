@@ -8,8 +8,8 @@ contribute exactly zero. All per-particle sums go through :func:`pair_sum`.
 Layouts: the time step uses the row layout (``width`` given): the in-support pairs of particle i
 fill the slots i * width ... (i + 1) * width - 1 of the buffer, padded with masked self-pairs, so a
 per-particle sum is a reshape to (N, width) and a row sum, with no scatter-add (on XLA:CPU a
-``segment_sum`` is a serial scatter; the row sum of the same data ran 3-4x faster, see
-benchmarks/bench_bandwidth.py). Without ``width`` the pairs are jax-md's list (or, with
+``segment_sum`` is a serial scatter; the PPE matvec as a row sum ran 3.0-3.2x faster than as a
+segment_sum, benchmarks/bench_bandwidth.py). Without ``width`` the pairs are jax-md's list (or, with
 ``capacity``, its in-support part compacted in order) and sums are ``segment_sum`` over ``i``.
 """
 

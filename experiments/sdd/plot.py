@@ -40,7 +40,8 @@ def main():
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     rows = []
     best = None
-    for tag in sorted(glob.glob(os.path.join(RES, "res*_whm_V100.json"))):
+    for tag in sorted(glob.glob(os.path.join(RES, "res*_whm_V100.json")),
+                      key=lambda p: json.load(open(p))["resolution"]):
         tag = os.path.basename(tag)[:-5]
         info, d = load(tag)
         lab = f"d/dp = {info['resolution']:g} (N = {info['n_particles']})"
@@ -85,7 +86,12 @@ def main():
                   "experiments/sdr/NOTES.md); the effect of the operator and that of the smaller "
                   "step were not separated. The wall times were measured while the 2 cores ran "
                   "other jobs as well (2 to 5 at a time), so they are upper bounds."]
-    lines += ["", "![resolution](sdd_resolution.png)", ""]
+    lines += ["", "d/dp = 11 (run at commit 2a179ab, with the row-layout pair sums, while the machine "
+              "also ran the test suite) is the largest run made here. The paper's resolution "
+              "(d/dp = 18, 62230 particles) is configured in `production.toml` "
+              "(`jsph run sdd --config experiments/sdd/production.toml`) and has not been run: no "
+              "GPU was lent to this project, and on these 2 cores it would take several hours (extrapolated from d/dp = 11).",
+              "", "![resolution](sdd_resolution.png)", ""]
     # table 1 with the default (hybrid) operator, as one batched sweep (table1_sweep.py)
     sw_path = os.path.join(RES, "table1_sweep_res6.json")
     sweep = json.load(open(sw_path)) if os.path.exists(sw_path) else None
