@@ -8,10 +8,11 @@ row-major (ELL) layout, :class:`PPEMatrix`, whose product is a gather and a row 
 Jacobi preconditioner and a warm start, and reports the true residual.
 
 Why the row layout: on CPU the pair form's ``segment_sum`` is a scatter-add that XLA runs serially;
-the row layout's gather-and-reduce of the same operator ran 3.0x faster at 60k particles and 3.2x
-at 200k (benchmarks/bench_bandwidth.py, float64, 2-core CPU). The time step builds its pairs in that layout already
-(``jsph.pairs.pair_geometry(..., width=...)``), so assembling is a reshape; other pairs are
-scattered into rows of :func:`ell_width` slots, and ``overflow`` reports a row that does not fit.
+the row layout's gather-and-reduce of the same operator ran 3.0x faster at 60k particles and
+3.2x at 200k (benchmarks/bench_bandwidth.py, float64, 2-core CPU). The time step builds its pairs
+in that layout already (``jsph.pairs.pair_geometry(..., width=...)``), so assembling is a
+reshape; other pairs are scattered into rows of :func:`ell_width` slots, and ``overflow``
+reports a row that does not fit.
 """
 
 from __future__ import annotations
