@@ -120,6 +120,14 @@ def worker(args):
         git=git_info(os.path.dirname(HERE)), machine=machine_info())), flush=True)
 
 
+def _variant(r, f, tf):
+    """Time and memory of one gradient variant against the forward run ``f``."""
+    t = r["memory_analysis"].get("temp_size_in_bytes")
+    return dict(gradient_s=r["run_s"], time_ratio=r["run_s"] / f["run_s"], gradient_temp_bytes=t,
+                temp_ratio=(t / tf) if tf and t else None,
+                gradient_rss_peak_mib=r["rss_peak_after_run_mib"], value=r["value"])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=1000)
@@ -148,7 +156,6 @@ def main(argv=None):
     f, g, gf = results["forward"], results["gradient"], results["gradient_full"]
     mf, mg = f["memory_analysis"], g["memory_analysis"]
     tf, tg = mf.get("temp_size_in_bytes"), mg.get("temp_size_in_bytes")
-    tgf = gf["memory_analysis"].get("temp_size_in_bytes")
     summary = dict(
         generated=time.strftime("%Y-%m-%d %H:%M:%S"), machine_name=args.machine,
         jax=f["machine"]["jax"], jaxlib=f["machine"]["jaxlib"], precision="float64",
@@ -167,17 +174,8 @@ def main(argv=None):
         gradient_rss_peak_mib=g["rss_peak_after_run_mib"],
         forward_temp_bytes=tf, gradient_temp_bytes=tg,
         temp_ratio=(tg / tf) if tf else None,
-        full_carry=dict(gradient_s=gf["run_s"], time_ratio=gf["run_s"] / f["run_s"],
-                        gradient_temp_bytes=tgf, temp_ratio=(tgf / tf) if tf else None,
-                        gradient_rss_peak_mib=gf["rss_peak_after_run_mib"],
-                        value=gf["value"]),
-        segments_light=dict(gradient_s=results["gradient_segments"]["run_s"],
-                            time_ratio=results["gradient_segments"]["run_s"] / f["run_s"],
-                            gradient_temp_bytes=results["gradient_segments"]["memory_analysis"]
-                            .get("temp_size_in_bytes"),
-                            temp_ratio=(results["gradient_segments"]["memory_analysis"]
-                                        .get("temp_size_in_bytes") / tf) if tf else None,
-                            value=results["gradient_segments"]["value"]),
+        full_carry=_variant(results["gradient_full"], f, tf),
+        segments_light=_variant(results["gradient_segments"], f, tf),
         value_forward=f["value"], value_gradient=g["value"],
         trajectory={k: f[k] for k in ("dt_min", "dt_max", "t_final", "y_initial", "y_final",
                                       "overflow", "all_finite")},

@@ -384,9 +384,11 @@ def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
     if segment is not None and int(segment) < 1:
         raise ValueError(f"segment = {segment!r} must be a positive number of steps")
     seg = int(segment) if segment is not None else max(1, int(round(n_steps ** 0.5)))
-    light = checkpoint and light_carry is not False and stepper.rebuild is not None
+    can_rebuild = checkpoint and stepper.rebuild is not None
+    light_segments = can_rebuild and light_carry is not False
+    light_steps = can_rebuild and light_carry is True
 
-    def remat(fn, light=light):
+    def remat(fn, light):
         """jax.checkpoint of ``fn(carry, x)``; with ``light`` the saved input is the carry less
         the neighbour index array."""
         if not light:
@@ -407,14 +409,15 @@ def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
         def f(carry, _):
             return body(carry, params)
 
-        step_fn = remat(f, light and light_carry is True) if checkpoint else f
+        step_fn = remat(f, light_steps) if checkpoint else f
         if not checkpoint or seg <= 1 or n_steps < 2 * seg:
             return jax.lax.scan(step_fn, (state, nbrs), None, length=n_steps)
         n_seg, rem = divmod(n_steps, seg)
 
-        @remat
         def run_segment(carry, _):
             return jax.lax.scan(step_fn, carry, None, length=seg)
+
+        run_segment = remat(run_segment, light_segments)
 
         carry, diag = jax.lax.scan(run_segment, (state, nbrs), None, length=n_seg)
         diag = jax.tree_util.tree_map(lambda x: x.reshape((n_seg * seg,) + x.shape[2:]), diag)

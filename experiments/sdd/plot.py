@@ -90,7 +90,8 @@ def main():
               "also ran the test suite) is the largest run made here. The paper's resolution "
               "(d/dp = 18, 62230 particles) is configured in `production.toml` "
               "(`jsph run sdd --config experiments/sdd/production.toml`) and has not been run: no "
-              "GPU was lent to this project, and on these 2 cores it would take several hours (extrapolated from d/dp = 11).",
+              "GPU was lent to this project, and on these 2 cores it would take several hours "
+              "(extrapolated from d/dp = 11).",
               "", "![resolution](sdd_resolution.png)", ""]
     # table 1 with the default (hybrid) operator, as one batched sweep (table1_sweep.py)
     sw_path = os.path.join(RES, "table1_sweep_res6.json")

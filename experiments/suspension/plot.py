@@ -45,7 +45,7 @@ def main():
     lines = ["# Suspension: many discs settling in a closed box (beyond the paper)", "",
              "Discs of diameter d = 1 on a jittered square arrangement, D = 1.5, Rep = 40, "
              "V = 100, WHM, `Numerics` defaults; float64 on the 2-core CPU. Reproduce: "
-             "`python experiments/suspension/run.py all`, the close-packed pair with "
+             "`python experiments/suspension/run.py all`, the close-packed runs with "
              "`run.py settle --spacing 1.4 --t-end 20 --cr C` for C = 0, 0.5, 4, 30, then "
              "`python experiments/suspension/plot.py`.", ""]
     infos = {}
@@ -68,7 +68,7 @@ def main():
             lines += ["- by t = 20 the discs have fallen about 5 d and the closest two have only "
                       "come to the edge of the repulsion's range (it acts once particles of two "
                       "discs are within 2h = 2.66 dp): this run shows the many-body machinery, "
-                      "the close-packed pair below the repulsion at work"]
+                      "the close-packed runs below the repulsion at work"]
         lines.append("")
         name = "suspension.png" if info["tag"] == "n20_res6" else f"suspension_{info['tag']}.png"
         _figure(info, os.path.join(HERE, name))
