@@ -29,7 +29,7 @@ import optax
 
 from jsph.case import Case, Params
 from jsph.config import Numerics, check_range
-from jsph.runner import SimulationError, frozen_diagnostics
+from jsph.runner import SimulationError, frozen_diagnostics, solver_limit_message
 from jsph.step import Diagnostics, State, Stepper, make_rollout, make_stepper, safe_norm
 
 log = logging.getLogger("jsph")
@@ -632,12 +632,12 @@ def run_sweep(
                 err = SimulationError("sweep stopped: " + "; ".join(lines))
                 err.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
                 raise err
-            high = (diag.cg_residual > 100 * numerics.cg_tol) & ran
+            high = ((diag.cg_residual > 100 * numerics.cg_tol)
+                    | (diag.visc_residual > 100 * numerics.visc_tol)) & ran
             if high.any():
                 who = ", ".join(labels[b] for b in np.flatnonzero(high.any(axis=1)))
-                msg = (f"CG residual {float(np.max(diag.cg_residual[high])):.3g} above tolerance "
-                       f"{numerics.cg_tol:.3g} near t = {float(np.min(t_now)):.6g} in {who} "
-                       f"(cg_maxiter {numerics.cg_maxiter})")
+                msg = solver_limit_message(diag, ran, numerics,
+                                           f"near t = {float(np.min(t_now)):.6g} in {who}")
                 if numerics.cg_fail:
                     err = SimulationError(msg + "; stopping because cg_fail is set")
                     err.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
@@ -673,6 +673,7 @@ def _result(initial, states, chunks, n_batch, wall0, reallocations) -> SweepResu
         zs = np.zeros((n_batch, 0), np.asarray(initial.t).dtype)
         diags = Diagnostics(
             t=zs, dt=zs, cg_residual=zs, cg_iterations=np.zeros((n_batch, 0), np.int32),
+            visc_residual=zs,
             div_max=zs, u_max=zs, overflow=np.zeros((n_batch, 0), bool),
             n_escaped=np.zeros((n_batch, 0), np.int32), finite=np.zeros((n_batch, 0), bool),
             body_x=z(initial.body_x), body_u=z(initial.body_u), body_theta=z(initial.body_theta),
@@ -685,6 +686,7 @@ def sweep_series(result: SweepResult) -> dict:
     """Per-member time series of a sweep with the initial state as frame 0, for output.
 
     Returns host arrays of shape (B, F), F = steps + 1: t, step, dt, cg_residual, cg_iterations,
+    visc_residual,
     div_max, u_max (0 in frame 0); body_x, body_u (B, F, n_bodies, 2); body_theta, body_omega
     (B, F, n_bodies). After frame 0 a frame with dt = 0 is a member that had already stopped.
     """
@@ -693,7 +695,7 @@ def sweep_series(result: SweepResult) -> dict:
     zero = lambda x: first(np.zeros(np.shape(x)[:1], np.asarray(x).dtype), x)  # noqa: E731
     out = {"t": first(s0.t, d.t), "step": first(s0.step, np.asarray(s0.step)[:, None]
                                                 + np.cumsum(d.dt != 0, axis=1))}
-    for k in ("dt", "cg_residual", "cg_iterations", "div_max", "u_max"):
+    for k in ("dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max"):
         out[k] = zero(getattr(d, k))
     for k in ("body_x", "body_u", "body_theta", "body_omega"):
         out[k] = first(getattr(s0, k), getattr(d, k))

@@ -45,6 +45,18 @@ class Numerics:
     as eq (14) does for rigid relative motion (operators.rigid_pair_weight); 'include' applies the
     per-component form (15) to them too, which brakes rotating bodies (kept for the comparison in
     experiments/sdr).
+    viscous_time: how eq (21) advances the viscous term. 'explicit' (default) is the paper's
+    predictor, u+ = u + dt/(rho Re) div(mu grad u^n) + ..., with the viscous limit of eq (18).
+    'implicit' (beyond the paper) takes the theta-weighted term
+    u+ - theta dt L(u+) = u + (1 - theta) dt L(u^n) + ..., with L the same operator (form, WHM/WAM
+    viscosity, rigid-pair weights, wall extrapolation), solved by BiCGSTAB from
+    ``jax.scipy.sparse.linalg`` (implicitly differentiated), and drops the viscous limit from
+    eq (18), so dt follows the advective and force limits only.
+    viscous_theta: 0.5 (default, Crank-Nicolson: second order in dt) to 1 (backward Euler).
+    visc_tol / visc_maxiter: relative residual and iteration limit of that solve; a solve ending
+    above 100 visc_tol warns (or stops with cg_fail). visc_precond: 'none' (default) or 'jacobi'
+    (the diagonal of the implicit operator; measured on the 2-core CPU, float64: -5 % time per
+    step in Poiseuille at R = 40, +3 % in SDD at d/dp = 6, so off by default).
     skin: neighbour-list skin in dp.
     """
 
@@ -64,6 +76,11 @@ class Numerics:
     cg_warm_start: bool = True
     viscous_form: str = "hybrid"
     rigid_pairs: str = "exclude"
+    viscous_time: str = "explicit"
+    viscous_theta: float = 0.5
+    visc_tol: float = 1e-6
+    visc_maxiter: int = 500
+    visc_precond: str = "none"
     skin: float = 0.6
     capacity_multiplier: float = 1.3
 
@@ -80,6 +97,11 @@ class Numerics:
         check_range("dt_max", self.dt_max, 0.0, math.inf, low_open=True)
         check_range("cg_tol", self.cg_tol, 0.0, 1e-2, low_open=True)
         check_range("cg_maxiter", self.cg_maxiter, 1, 100000)
+        check_choice("viscous_time", self.viscous_time, ("explicit", "implicit"))
+        check_range("viscous_theta", self.viscous_theta, 0.5, 1.0)
+        check_range("visc_tol", self.visc_tol, 0.0, 1e-2, low_open=True)
+        check_range("visc_maxiter", self.visc_maxiter, 1, 100000)
+        check_choice("visc_precond", self.visc_precond, ("none", "jacobi"))
         check_range("skin", self.skin, 0.0, 3.0, low_open=True)
         check_range("capacity_multiplier", self.capacity_multiplier, 1.0, 10.0)
 

@@ -6,8 +6,10 @@ HDF5 layout of ``output.h5``::
     /particles/kind (N,) int, /particles/body (N,) int       static per-particle labels
     /frames/time (F,), /frames/step (F,)                     one entry per saved frame
     /frames/position (F, N, 2), /frames/velocity (F, N, 2), /frames/pressure (F, N)
-    /series/{t, dt, cg_residual, cg_iterations, div_max, u_max} (S,)   one entry per step
-                                                             (cg_iterations -1: not counted)
+    /series/{t, dt, cg_residual, cg_iterations, visc_residual, div_max, u_max} (S,)
+                                                             one entry per step (cg_iterations
+                                                             -1: not counted; visc_residual 0:
+                                                             explicit viscous step)
     /bodies/{t} (S,), /bodies/{x, y, u, v, theta, omega} (S, B)
     attrs: config (JSON of the resolved configuration), case (JSON summary)
 
@@ -18,7 +20,7 @@ had already stopped, repeating its last state)::
     /sweep/values (B,)                                       the swept parameter's values
     /bodies/t (B, F), /bodies/step (B, F)
     /bodies/{x, y, u, v, theta, omega} (B, F, n_bodies)      body reference point and velocity
-    /series/{dt, cg_residual, cg_iterations, div_max, u_max} (B, F)   (0 in frame 0)
+    /series/{dt, cg_residual, cg_iterations, visc_residual, div_max, u_max} (B, F)   (0 in frame 0)
     attrs: param_name (field of jsph.case.Params), param_label (as given, e.g. V),
            param_values (B,), labels (JSON list), status ('complete' or the error message),
            config (JSON of the resolved configuration), case (JSON summary)
@@ -34,7 +36,7 @@ import tempfile
 import h5py
 import numpy as np
 
-SERIES = ("t", "dt", "cg_residual", "cg_iterations", "div_max", "u_max")
+SERIES = ("t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max")
 BODY_FIELDS = ("x", "y", "u", "v", "theta", "omega")
 
 
@@ -243,7 +245,7 @@ def load_checkpoint(path) -> dict:
         return {k: z[k] for k in z.files}
 
 
-SWEEP_SERIES = ("dt", "cg_residual", "cg_iterations", "div_max", "u_max")
+SWEEP_SERIES = ("dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max")
 
 
 def write_sweep(out_dir, name, values, series: dict, config: dict, summary: dict, label=None,

@@ -136,6 +136,56 @@ def vector_laplacian_central(pairs: Pairs, u, phi, psi, a_inv, pair_weight=None)
     return jnp.einsum("nl,nlm->nm", b, a_inv)
 
 
+def vector_laplacian_hybrid(pairs: Pairs, u, phi, psi, a, a_inv, central_rows,
+                            pair_weight=None):
+    """Row i of :func:`vector_laplacian_central` where ``central_rows`` (N,) bool, of
+    :func:`vector_laplacian` elsewhere, in one pass over the pairs: each row takes one form, so
+    its pair terms are computed in that form only and summed once (the same values, summed in
+    the same order, as the two functions give). u: (N, 2) -> (N, 2)."""
+    n = u.shape[0]
+    phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
+    coef = phi_ij / psi[pairs.j] * pairs.f_ij
+    coef_c = LAPLACIAN_CONSTANT * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
+    if pair_weight is not None:
+        coef = coef * pair_weight
+        coef_c = coef_c * pair_weight
+    du = u[pairs.i] - u[pairs.j]
+    proj = jnp.sum(du * pairs.x_ij, axis=-1)
+    terms = jnp.where(central_rows[pairs.i][:, None], (coef_c * proj)[:, None] * pairs.x_ij,
+                      coef[:, None] * du)
+    b = pair_sum(pairs, terms, n)
+    return jnp.where(central_rows[:, None], jnp.einsum("nl,nlm->nm", b, a_inv),
+                     laplacian_factor(a)[:, None] * b)
+
+
+def vector_laplacian_diagonal(pairs: Pairs, phi, psi, a, pair_weight=None):
+    """d L_i^m / d u_i^m of :func:`vector_laplacian` (the same for both components). (N, 2).
+
+    Only the explicit u_i of the pair differences; a neighbour whose own value depends on u_i
+    (an extrapolated wall velocity) is not counted. Used to precondition the implicit viscous
+    solve (``jsph.step``)."""
+    n = psi.shape[0]
+    coef = harmonic_mean(phi[pairs.i], phi[pairs.j]) / psi[pairs.j] * pairs.f_ij
+    if pair_weight is not None:
+        coef = coef * pair_weight
+    d = laplacian_factor(a) * pair_sum(pairs, coef, n)
+    return jnp.stack([d, d], axis=-1)
+
+
+def vector_laplacian_central_diagonal(pairs: Pairs, phi, psi, a_inv, pair_weight=None):
+    """d L_i^m / d u_i^m of :func:`vector_laplacian_central`:
+    sum_l (8 sum_j phi_ij / psi_j F_ij / r_ij^2 x_ij^m x_ij^l) a_inv_i^{lm}. (N, 2). Same caveat
+    as :func:`vector_laplacian_diagonal`."""
+    n = psi.shape[0]
+    coef = (LAPLACIAN_CONSTANT * harmonic_mean(phi[pairs.i], phi[pairs.j]) / psi[pairs.j]
+            * pairs.f_ij / pairs.r**2)
+    if pair_weight is not None:
+        coef = coef * pair_weight
+    xx = pairs.x_ij[:, :, None] * pairs.x_ij[:, None, :]  # x^m x^l
+    s = pair_sum(pairs, coef[:, None, None] * xx, n)  # (N, m, l)
+    return jnp.einsum("nml,nlm->nm", s, a_inv)
+
+
 def rigid_pair_weight(pairs: Pairs, is_solid, body):
     """0 for pairs of two particles of the same rigid body, 1 otherwise. Shape (P,).
 

@@ -86,11 +86,28 @@ def _stepper_and_advance(key: _CaseKey, numerics: Numerics, steps_per_chunk: int
     return stepper, make_advance(stepper, steps_per_chunk)
 
 
+def solver_limit_message(diag, ran, numerics: Numerics, where: str) -> str:
+    """A warning text when a pressure solve (eq 24) or an implicit viscous solve (eq 21) of the
+    steps selected by ``ran`` ended above 100 times its tolerance (its iteration limit was
+    reached first); '' when none did."""
+    parts = []
+    cg = np.asarray(diag.cg_residual)[ran]
+    if np.any(cg > 100 * numerics.cg_tol):
+        parts.append(f"CG residual {float(np.max(cg)):.3g} above tolerance {numerics.cg_tol:.3g} "
+                     f"{where} (cg_maxiter {numerics.cg_maxiter})")
+    vr = np.asarray(diag.visc_residual)[ran]
+    if np.any(vr > 100 * numerics.visc_tol):
+        parts.append(f"implicit viscous BiCGSTAB residual {float(np.max(vr)):.3g} above tolerance "
+                     f"{numerics.visc_tol:.3g} {where} (visc_maxiter {numerics.visc_maxiter})")
+    return "; ".join(parts)
+
+
 def frozen_diagnostics(state: State) -> Diagnostics:
     """Diagnostics of a skipped step (t >= t_end): dt = 0 marks it; body fields repeat the state."""
     z = jnp.zeros((), state.t.dtype)
     return Diagnostics(
-        t=state.t, dt=z, cg_residual=z, cg_iterations=jnp.zeros((), jnp.int32), div_max=z, u_max=z,
+        t=state.t, dt=z, cg_residual=z, cg_iterations=jnp.zeros((), jnp.int32), visc_residual=z,
+        div_max=z, u_max=z,
         overflow=jnp.asarray(False),
         n_escaped=jnp.zeros((), jnp.int32), finite=jnp.asarray(True), body_x=state.body_x,
         body_u=state.body_u, body_theta=state.body_theta, body_omega=state.body_omega,
@@ -216,10 +233,8 @@ def run_case(
                     f"{' and '.join(what)}; the last good checkpoint is {ckpt} (t = "
                     f"{float(state.t):.6g})"
                 )
-            if np.any(diag.cg_residual[ran] > 100 * numerics.cg_tol):
-                msg = (f"CG residual {float(np.max(diag.cg_residual[ran])):.3g} above tolerance "
-                       f"{numerics.cg_tol:.3g} near t = {float(state.t):.6g} (cg_maxiter "
-                       f"{numerics.cg_maxiter})")
+            msg = solver_limit_message(diag, ran, numerics, f"near t = {float(state.t):.6g}")
+            if msg:
                 if numerics.cg_fail:
                     raise SimulationError(msg + "; stopping because cg_fail is set; the last good "
                                           f"checkpoint is {ckpt}")
@@ -227,8 +242,8 @@ def run_case(
             state, nbrs = new_state, new_nbrs
             chunk += 1
             sel = {k: np.asarray(getattr(diag, k))[ran] for k in (
-                "t", "dt", "cg_residual", "cg_iterations", "div_max", "u_max", "body_x", "body_u", "body_theta",
-                "body_omega")}
+                "t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max",
+                "body_x", "body_u", "body_theta", "body_omega")}
             io.append_series(h5, sel)
             done = float(state.t) >= t_end
             if chunk % frame_every == 0 or done:

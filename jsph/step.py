@@ -14,6 +14,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.scipy.sparse.linalg import bicgstab
 
 from jsph import operators, phases, ppe, rigid, walls
 from jsph.case import Case, Params
@@ -62,6 +63,7 @@ class Diagnostics(eqx.Module):
     dt: jax.Array
     cg_residual: jax.Array
     cg_iterations: jax.Array
+    visc_residual: jax.Array
     div_max: jax.Array
     u_max: jax.Array
     overflow: jax.Array
@@ -168,10 +170,20 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         """div(mu grad u) of eq (21) in the form chosen by ``numerics.viscous_form``."""
         if form == "component":
             return operators.vector_laplacian(pairs, u, mu, psi, a, pair_weight=pw)
-        central = operators.vector_laplacian_central(pairs, u, mu, psi, a_inv, pair_weight=pw)
+        if form == "central":
+            return operators.vector_laplacian_central(pairs, u, mu, psi, a_inv, pair_weight=pw)
+        return operators.vector_laplacian_hybrid(pairs, u, mu, psi, a, a_inv, central_mask(pairs),
+                                                 pair_weight=pw)
+
+    def viscous_diagonal(pairs, mu, psi, a, a_inv, pw):
+        """The diagonal of :func:`viscous_term` as a linear map of u (N, 2), form by form."""
+        if form == "component":
+            return operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
+        central = operators.vector_laplacian_central_diagonal(pairs, mu, psi, a_inv,
+                                                               pair_weight=pw)
         if form == "central":
             return central
-        comp = operators.vector_laplacian(pairs, u, mu, psi, a, pair_weight=pw)
+        comp = operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
         return jnp.where(central_mask(pairs)[:, None], central, comp)
 
     def central_mask(pairs):
@@ -182,6 +194,44 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         if form == "central":
             return jnp.ones(n, bool)
         return is_solid | (pair_sum(pairs, is_solid[pairs.j].astype(pairs.r.dtype), n) > 0)
+
+    def predict_velocity(visc_acc, visc_diag, add_forces, u, dt):
+        """Viscous predictor of eq (21) on the non-wall particles; wall rows get ``wall_u``.
+
+        'explicit' (the paper): u+ = u + dt (L(u) + a), with L = ``visc_acc`` the viscous
+        acceleration and a the body, buoyancy and repulsion accelerations (``add_forces`` adds
+        them). 'implicit':
+        u+ - theta dt L(u+) = u + dt ((1 - theta) L(u) + a). L is affine in u (the wall rows are
+        extrapolated with the prescribed wall velocity), so with G(v) the left side,
+        G(u + x) = G(u) + J x: BiCGSTAB (``jax.scipy.sparse.linalg.bicgstab``, differentiated
+        implicitly through ``lax.custom_linear_solve``) solves J x = rhs - G(u) from x = 0, J being
+        the linearisation of G (exact, G is affine), preconditioned by 1 / diag(J) when
+        ``visc_precond`` is 'jacobi'. Returns (u+, relative residual of the solve;
+        0 for 'explicit')."""
+        lap_u = visc_acc(u)
+        zero = jnp.zeros((), u.dtype)
+        if numerics.viscous_time == "explicit":
+            return jnp.where(active[:, None], u + dt * add_forces(lap_u), wall_u), zero
+        theta = numerics.viscous_theta
+        rhs = jnp.where(active[:, None], u + dt * add_forces((1.0 - theta) * lap_u), wall_u)
+
+        def lhs(v):
+            return jnp.where(active[:, None], v - theta * dt * visc_acc(v), v)
+
+        g_u, jac = jax.linearize(lhs, u)
+        b = rhs - g_u
+        precond = None
+        if numerics.visc_precond == "jacobi":  # 1 / diag(J), J = I - theta dt d(visc_acc)/du
+            inv_diag = 1.0 / jnp.where(active[:, None], 1.0 - theta * dt * visc_diag(), 1.0)
+
+            def precond(v):
+                return inv_diag * v
+        x, _ = bicgstab(jac, b, x0=jnp.zeros_like(b), tol=numerics.visc_tol,
+                        maxiter=numerics.visc_maxiter, M=precond)
+        r = jax.lax.stop_gradient(jac(x) - b)
+        bn = jnp.linalg.norm(jax.lax.stop_gradient(b))
+        res = jnp.where(bn > 0, jnp.linalg.norm(r) / jnp.where(bn > 0, bn, 1.0), zero)
+        return u + x, res
 
     def time_step(state: State, params: Params, central):
         """Eq (18): dt = gamma min_j (h / |u_j|, Re h^2 rho_j / mu_j), over non-wall particles.
@@ -196,6 +246,12 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         visc_set = is_fluid if numerics.viscous_dt == "fluid" else active
         mu_dt = jnp.where(central, CENTRAL_STIFFNESS * state.mu, state.mu)
         dt_visc = jnp.min(jnp.where(visc_set, params.re * h * h * state.rho / mu_dt, jnp.inf))
+        if numerics.viscous_time == "implicit":
+            # no viscous limit (predict_velocity); the prescribed wall speeds join the advective
+            # limit, so that a flow started from rest by moving walls gets a finite first step
+            dt_visc = jnp.asarray(jnp.inf, dt_adv.dtype)
+            u_cfl = jnp.maximum(u_max, jnp.max(jnp.where(kind == WALL, safe_norm(wall_u), 0.0)))
+            dt_adv = jnp.where(u_cfl > 0, h / jnp.where(u_cfl > 0, u_cfl, 1.0), jnp.inf)
         dt = gamma * jnp.minimum(dt_adv, dt_visc)
         if numerics.force_dt:
             g = safe_norm(params.gravity)
@@ -278,14 +334,22 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         u_w = walls.wall_velocity(pairs, u, kind, wall_u)
         pw = (operators.rigid_pair_weight(pairs, is_solid, body)
               if nb and numerics.rigid_pairs == "exclude" else None)
-        visc = viscous_term(pairs, u_w, mu, psi, a, a_inv, pw)
-        acc = visc / (rho * params.re)[:, None]
-        acc = acc + params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
         if nb:
             own_c, oth_c = phases.body_colors(pairs, kind, body, h)
             f_rep = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
-            acc = acc + f_rep / rho[:, None]
-        u_plus = jnp.where(active[:, None], u + dt * acc, wall_u)
+
+        def add_forces(visc):  # + body force, buoyancy and repulsion (27), per unit mass
+            acc = visc + params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
+            return acc + f_rep / rho[:, None] if nb else acc
+
+        def visc_acc(v):  # div(mu grad v) / (rho Re) with v's wall rows extrapolated (eq 21)
+            v_w = walls.wall_velocity(pairs, v, kind, wall_u)
+            return viscous_term(pairs, v_w, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
+
+        def visc_diag():  # diagonal of visc_acc as a linear map, for the Jacobi preconditioner
+            return viscous_diagonal(pairs, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
+
+        u_plus, visc_res = predict_velocity(visc_acc, visc_diag, add_forces, u, dt)
         u_plus = walls.wall_velocity(pairs, u_plus, kind, wall_u)
         # --- eqs (22)-(23): intermediate number density and density
         div_plus = operators.divergence(pairs, u_plus, psi, a_inv)
@@ -349,6 +413,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         finite = jnp.all(jnp.isfinite(r_new)) & jnp.all(jnp.isfinite(u_new)) & jnp.isfinite(dt)
         diag = Diagnostics(
             t=new.t, dt=dt, cg_residual=res, cg_iterations=jnp.asarray(cg_its, jnp.int32),
+            visc_residual=visc_res,
             div_max=div_max, u_max=u_max,
             overflow=overflow.astype(bool),
             n_escaped=jnp.sum(out).astype(jnp.int32), finite=finite, body_x=bx_new, body_u=bu_new,

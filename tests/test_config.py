@@ -24,6 +24,10 @@ PER_WALL = {"left": "periodic", "right": "periodic", "bottom": "wall", "top": "w
         ({"cg_tol": -1.0}, r"cg_tol"),
         ({"zeta": "big"}, r"zeta must be a number"),
         ({"cg_precond": "ilu"}, r"cg_precond = 'ilu' is not allowed"),
+        ({"viscous_time": "semi"}, r"viscous_time = 'semi' is not allowed"),
+        ({"viscous_theta": 0.3}, r"viscous_theta = 0.3 is out of range; allowed \[0.5, 1.0\]"),
+        ({"visc_tol": 0.0}, r"visc_tol = 0.0 is out of range"),
+        ({"visc_precond": "ilu"}, r"visc_precond = 'ilu' is not allowed"),
     ],
 )
 def test_numerics_validation(kwargs, message):

@@ -223,6 +223,52 @@ def test_central_vector_laplacian_annuls_rigid_motion_and_conserves_angular_mome
     assert np.abs(comp).max() > 1.0
 
 
+def test_hybrid_viscous_term_is_the_row_selection_of_the_two_forms(perturbed):
+    """One pass (vector_laplacian_hybrid) equals computing both forms and selecting per row,
+    bit for bit: every row's pair terms and their order of summation are the same."""
+    pos, pairs, psi, a, a_inv, inner, deep = perturbed
+    n = pos.shape[0]
+    rng = np.random.default_rng(5)
+    u = jnp.asarray(rng.normal(size=(n, 2)))
+    phi = jnp.asarray(1.0 + 99.0 * rng.random(n))
+    pw = jnp.asarray((rng.random(pairs.i.shape[0]) > 0.2).astype(float))
+    rows = jnp.asarray(rng.random(n) > 0.5)
+    both = np.where(np.asarray(rows)[:, None],
+                    operators.vector_laplacian_central(pairs, u, phi, psi, a_inv, pair_weight=pw),
+                    operators.vector_laplacian(pairs, u, phi, psi, a, pair_weight=pw))
+    one = operators.vector_laplacian_hybrid(pairs, u, phi, psi, a, a_inv, rows, pair_weight=pw)
+    np.testing.assert_array_equal(np.asarray(one), both)
+
+
+def test_viscous_diagonals_are_the_diagonals_of_the_operators(perturbed):
+    """vector_laplacian(_central)_diagonal (the implicit viscous step's Jacobi preconditioner)
+    against the operator applied to unit vectors, with a random viscosity and pair weights."""
+    import jax
+
+    pos, pairs, psi, a, a_inv, inner, deep = perturbed
+    n = pos.shape[0]
+    rng = np.random.default_rng(3)
+    phi = jnp.asarray(1.0 + 99.0 * rng.random(n))
+    pw = jnp.asarray((rng.random(pairs.i.shape[0]) > 0.2).astype(float))
+    # probe particles 9 dp apart (> 2 supports): a unit tangent on all of them at once gives
+    # each probe its own diagonal entry, untouched by the other probes
+    g = np.arange(2, M, 9)
+    probes = (g[:, None] * M + g[None, :]).ravel()
+    for m in (0, 1):
+        e = jnp.zeros((n, 2)).at[probes, m].set(1.0)
+        for op, diag in (
+            (lambda u: operators.vector_laplacian(pairs, u, phi, psi, a, pair_weight=pw),
+             operators.vector_laplacian_diagonal(pairs, phi, psi, a, pair_weight=pw)),
+            (lambda u: operators.vector_laplacian_central(pairs, u, phi, psi, a_inv,
+                                                          pair_weight=pw),
+             operators.vector_laplacian_central_diagonal(pairs, phi, psi, a_inv,
+                                                         pair_weight=pw))):
+            col = np.asarray(jax.jvp(op, (jnp.zeros((n, 2)),), (e,))[1])[probes, m]
+            want = np.asarray(diag)[probes, m]
+            assert np.all(want < 0)  # a dissipative operator: negative diagonal
+            np.testing.assert_allclose(want, col, rtol=1e-12)
+
+
 def test_harmonic_mean():
     a = jnp.asarray([1.0, 1.0, 100.0, 0.3, 2.0])
     b = jnp.asarray([1.0, 100.0, 1.0, 0.3, 5.0])

@@ -11,7 +11,9 @@ Ratios (``ratios`` in the JSON):
   with both errors listed (the resolutions are matched, the errors are whatever came out);
 * ``same_error``: peer wall seconds / the jsph wall seconds interpolated (log-log, piecewise
   linear in log error vs log time over the measured jsph runs) to the peer's error; null when the
-  peer's error lies outside the jsph error range measured.
+  peer's error lies outside the jsph error range measured. ``ratios`` uses the explicit jsph
+  runs (the paper's scheme); ``ratios_more`` the same against ``jsph implicit``
+  (``viscous_time=implicit``, Crank-Nicolson viscous step, beyond the paper).
 
 Usage:
   python benchmarks/peers/compare.py                       # resolutions 20,30,40, t_end 0.2
@@ -44,6 +46,8 @@ VENVS = {
 # (label, code, script, extra args, env, largest resolution run (None: all))
 VARIANTS = [
     ("jsph", "jsph", "run_jsph.py", [], {}, None),
+    # beyond the paper: Crank-Nicolson viscous step, dt from the advective / force limits only
+    ("jsph implicit", "jsph", "run_jsph.py", ["--set", "viscous_time=implicit"], {}, None),
     ("jax-sph (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python"], {}, None),
     ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
     ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
@@ -113,10 +117,14 @@ def interp_time(jsph_runs, err):
     return None
 
 
-def ratios(runs):
+BASELINES = ("jsph", "jsph implicit")  # each peer's ratios are given against both
+
+
+def ratios(runs, base="jsph"):
+    """Peer / jsph time ratios with the jsph runs labelled ``base`` as the baseline."""
     ok = [r for r in runs if r.get("ok")]
-    jsph = {r["resolution"]: r for r in ok if r["code"] == "jsph"}
-    out = dict(same_resolution=[], same_error=[])
+    jsph = {r["resolution"]: r for r in ok if r["label"] == base}
+    out = dict(baseline=base, same_resolution=[], same_error=[])
     for r in ok:
         if r["code"] == "jsph":
             continue
@@ -137,7 +145,9 @@ def ratios(runs):
     return out
 
 
-def table(runs, rat):
+def table(runs, rat, rat_more=()):
+    """The run table (``vs jsph``: against the explicit jsph runs) and the same-error ratios
+    against ``rat`` and each of ``rat_more`` (other baselines)."""
     hdr = (f"{'run':24s} {'R':>3s} {'N':>6s} {'steps':>6s} {'wall s':>8s} {'compile s':>9s} "
            f"{'t/wall s':>8s} {'pst/s':>9s} {'L2 err':>9s} {'load1 b->a':>11s} {'vs jsph':>8s}")
     lines = [hdr, "-" * len(hdr)]
@@ -154,12 +164,15 @@ def table(runs, rat):
             f"{r['sim_time_per_wall_second']:8.4f} {r['particle_steps_per_second']:9.3g} "
             f"{r['l2']:9.2e} {r['load_before'][0]:5.2f}->{r['load_after'][0]:<5.2f} "
             + (f"{ratio:8.2f}" if ratio else f"{'':8s}"))
-    if rat["same_error"]:
+    for rr in (rat, *rat_more):
+        if not rr["same_error"]:
+            continue
+        base = rr.get("baseline", "jsph")
         lines.append("")
-        lines.append("same-error ratio (peer s / jsph s interpolated to the peer's L2):")
-        for x in rat["same_error"]:
+        lines.append(f"same-error ratio (peer s / {base} s interpolated to the peer's L2):")
+        for x in rr["same_error"]:
             lines.append(f"  {x['peer']:24s} R={x['resolution']:3d} L2 {x['peer_l2']:.2e}: "
-                         + (f"{x['ratio']:.2f}" if x["ratio"] else "outside jsph's error range"))
+                         + (f"{x['ratio']:.2f}" if x["ratio"] else f"outside {base}'s error range"))
     return "\n".join(lines)
 
 
@@ -184,7 +197,7 @@ def main(argv=None):
     if args.table_from:
         with open(args.table_from) as f:
             d = json.load(f)
-        print(table(d["runs"], d["ratios"]))
+        print(table(d["runs"], d["ratios"], d.get("ratios_more", ())))
         return
     resolutions = [int(x) for x in args.resolutions.split(",") if x.strip()]
     variants = VARIANTS
@@ -208,6 +221,8 @@ def main(argv=None):
                     continue
                 runs.append(run_one(label, code, script, extra, env, res, args, tmp))
     rat = ratios(runs)
+    rat_more = [ratios(runs, b) for b in BASELINES[1:]
+                if any(r["label"] == b for r in runs)]
     git = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
                          text=True).stdout.strip()
     result = dict(
@@ -224,12 +239,12 @@ def main(argv=None):
         repo_commit=git, resolutions=resolutions, jsph_extra_resolutions=args.jsph_extra,
         pysph_openmp_max_resolution=args.omp_max, t_end=args.t_end, length=args.length,
         venvs={k: dict(path=v, pip_freeze=freeze(k)) for k, v in VENVS.items()},
-        runs=runs, ratios=rat)
+        runs=runs, ratios=rat, ratios_more=rat_more)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)
     print()
-    print(table(runs, rat))
+    print(table(runs, rat, rat_more))
     print(f"\nwrote {args.out}  (total {result['total_seconds']:.0f} s)")
 
 

@@ -12,6 +12,7 @@ Usage: python run_jsph.py --resolution 20 [--length 1] [--t-end 0.2] [--out /tmp
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -29,7 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common as C  # noqa: E402
 
 from jsph.cases.channels import poiseuille  # noqa: E402
-from jsph.config import Numerics  # noqa: E402
+from jsph.config import Numerics, apply_overrides, split_overrides  # noqa: E402
 from jsph.phases import FLUID  # noqa: E402
 from jsph.provenance import git_info  # noqa: E402
 from jsph.step import make_stepper  # noqa: E402
@@ -61,9 +62,14 @@ def main(argv=None):
     ap.add_argument("--length", type=float, default=1.0)
     ap.add_argument("--t-end", type=float, default=0.2)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a jsph.config.Numerics field, e.g. viscous_time=implicit")
     a = ap.parse_args(argv)
 
-    numerics = Numerics()
+    fields = {f.name: getattr(Numerics(), f.name) for f in dataclasses.fields(Numerics)}
+    overrides = apply_overrides(fields, split_overrides(a.set), "Numerics")
+    numerics = Numerics(**overrides)
+    changed = {k: v for k, v in overrides.items() if v != fields[k]}
     case = poiseuille(re=1.0, resolution=a.resolution, length=a.length, t_end=a.t_end,
                       numerics=numerics)
     assert case.info["force"] == C.FORCE and case.info["nu"] == C.NU
@@ -94,7 +100,8 @@ def main(argv=None):
     err = C.l2_error(r[:, 1], u[:, 0], t)
     steps = int(k)
     rec = dict(
-        code="jsph", scheme="ISPH (jsph default Numerics)", resolution=a.resolution,
+        code="jsph", scheme="ISPH (jsph Numerics" + (f" {changed})" if changed else " defaults)"),
+        resolution=a.resolution,
         dx=case.dp, length=a.length, t_end=a.t_end, t_final=t, n_fluid=int(fluid.sum()),
         n_wall=int(case.n - fluid.sum()), n_particles=int(case.n), steps=steps,
         dt_mean=t / steps, compile_seconds=t_compile, wall_seconds=tm.seconds,
@@ -103,7 +110,8 @@ def main(argv=None):
         load_before=tm.load_before, load_after=tm.load_after, neighbour_extra_capacity=extra,
         timing="one jit(lax.while_loop) of stepper.step until t >= t_end; compile excluded",
         precision="float64" if s.r.dtype == jnp.float64 else str(s.r.dtype),
-        numerics=dict(h_factor=numerics.h_factor, gamma=numerics.gamma, cg_tol=numerics.cg_tol),
+        numerics={**dict(h_factor=numerics.h_factor, gamma=numerics.gamma,
+                         cg_tol=numerics.cg_tol), **changed},
         machine=C.machine(), versions=C.versions(["jsph", "jax", "jaxlib", "jax-md", "numpy",
                                                   "equinox"]),
         jax_backend=jax.default_backend(), git=git_info(C.REPO), **err)

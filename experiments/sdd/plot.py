@@ -50,6 +50,19 @@ def main():
         rows.append(info)
         if "uy30" in info and (best is None or info["resolution"] > best["resolution"]):
             best = info
+    # the same with the implicit (Crank-Nicolson) viscous step, beyond the paper
+    imp_rows = []
+    for tag in sorted(glob.glob(os.path.join(RES, "res*_whm_V100_implicit.json")),
+                      key=lambda p: json.load(open(p))["resolution"]):
+        info, d = load(os.path.basename(tag)[:-5])
+        lab = f"d/dp = {info['resolution']:g}, implicit viscous (N = {info['n_particles']})"
+        ax[0].plot(d[:, 0], d[:, 2], "--", label=lab)
+        ax[1].plot(d[:, 0], d[:, 3], "--", label=lab)
+        imp_rows.append(info)
+    explicit_best = best
+    for info in imp_rows:
+        if "uy30" in info and info["resolution"] > best["resolution"]:
+            best = info
     y_p, u_p = TABLE1[("whm", 100)]
     ax[0].plot([30], [y_p], "k*", ms=12, label="paper Table 1 (t = 30)")
     ax[1].plot([30], [u_p], "k*", ms=12, label="paper Table 1 (t = 30)")
@@ -87,12 +100,32 @@ def main():
                   "step were not separated. The wall times were measured while the 2 cores ran "
                   "other jobs as well (2 to 5 at a time), so they are upper bounds."]
     lines += ["", "d/dp = 11 (run at commit 2a179ab, with the row-layout pair sums, while the machine "
-              "also ran the test suite) is the largest run made here. The paper's resolution "
-              "(d/dp = 18, 62230 particles) is configured in `production.toml` "
-              "(`jsph run sdd --config experiments/sdd/production.toml`) and has not been run: no "
-              "GPU was lent to this project, and on these 2 cores it would take several hours "
-              "(extrapolated from d/dp = 11).",
-              "", "![resolution](sdd_resolution.png)", ""]
+              "also ran the test suite) is the largest run made here with the paper's explicit "
+              "viscous step. At the paper's resolution (d/dp = 18, 62230 particles; "
+              "`production.toml`, `jsph run sdd --config experiments/sdd/production.toml`) that "
+              "scheme needs about 2500 steps (the step count grows as (d/dp)^2 under the viscous "
+              "limit of eq 18), several hours on these 2 cores; no GPU was lent to this project."]
+    if imp_rows:
+        lines += ["", "### Implicit viscous step (`viscous_time=implicit`, beyond the paper)", "",
+                  "Crank-Nicolson viscous predictor (README, Numerical choices): the viscous limit "
+                  "leaves eq (18), so the step follows the advective (CFL) and force limits and "
+                  "the step count grows only as d/dp. `python experiments/sdd/run.py implicit` "
+                  "(d/dp 6, 8) and `python experiments/sdd/run.py production --res 18 "
+                  "--viscous-time implicit [--resume]`.", "",
+                  "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop "
+                  "| u_y(30) | paper u_y | u_y error | explicit u_y(30), same d/dp |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        expl = {r["resolution"]: r for r in rows if "uy30" in r}
+        for r in imp_rows:
+            if "uy30" not in r:
+                continue
+            e = expl.get(r["resolution"])
+            lines.append(f"| {r['resolution']:g} | {r['n_particles']} | {r['steps']} | "
+                         f"{r['wall_seconds']:.0f} | {r['y30']:.4f} | {y_p} | "
+                         f"{100 * (r['y30'] - y_p) / drop:+.1f} % | {r['uy30']:.4f} | {u_p} | "
+                         f"{100 * (r['uy30'] - u_p) / abs(u_p):+.1f} % | "
+                         + (f"{e['uy30']:.4f} |" if e else "not run |"))
+    lines += ["", "![resolution](sdd_resolution.png)", ""]
     # table 1 with the default (hybrid) operator, as one batched sweep (table1_sweep.py)
     sw_path = os.path.join(RES, "table1_sweep_res6.json")
     sweep = json.load(open(sw_path)) if os.path.exists(sw_path) else None
@@ -196,6 +229,21 @@ def main():
             },
         }
         summary["metrics"]["y(t=30)"]["note"] = "rel_error of y is relative to the drop height 15.5"
+        if best.get("viscous_time", "explicit") == "implicit":
+            summary["metrics"]["u_y(t=30)"]["note"] = (
+                "implicit (Crank-Nicolson) viscous step, viscous_time=implicit, beyond the paper")
+            summary["metrics"]["y(t=30)"]["note"] += "; implicit viscous step"
+        if best is not explicit_best and explicit_best is not None:
+            # the best run uses the implicit viscous step: give the paper's explicit scheme too
+            e = explicit_best
+            tag = f"explicit viscous step, d/dp={e['resolution']:g}"
+            summary["metrics"][f"u_y(t=30), {tag}"] = {
+                "ours": e["uy30"], "reference": u_p, "source": "paper Table 1 (WHM, V=100, d/dp=18)",
+                "rel_error": abs(e["uy30"] - u_p) / abs(u_p)}
+            summary["metrics"][f"y(t=30), {tag}"] = {
+                "ours": e["y30"], "reference": y_p, "source": "paper Table 1 (WHM, V=100, d/dp=18)",
+                "rel_error": abs(e["y30"] - y_p) / drop,
+                "note": "rel_error of y is relative to the drop height 15.5"}
         json.dump(summary, open(os.path.join(HERE, "summary.json"), "w"), indent=2)
 
 

@@ -1,7 +1,8 @@
 """SDD experiment: the paper's Table 1 (V and interpolation sweep), a resolution study of y(t) and
 u_y(t), and the viscous time-step question (eq 18 applied to all particles vs the fluid only).
 
-Usage: python experiments/sdd/run.py [table|resolution|dt|all] [--res R]
+Usage: python experiments/sdd/run.py [table|resolution|dt|implicit|all] [--res R]
+       python experiments/sdd/run.py production --res 18 [--viscous-time implicit] [--resume]
 Writes experiments/sdd/results/*.csv and summary JSON files, then plot.py draws the figures.
 Runs in float64 on the CPU. Raw outputs go to experiments/sdd/runs/ (not committed).
 """
@@ -37,14 +38,24 @@ TABLE1 = {
 }
 
 
-def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, **kw):
+def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, resume=False,
+            checkpoint_every=40, quiet=True, **kw):
+    """One SDD run into runs/<tag>; ``resume`` continues it from its last checkpoint (the wall
+    time of the earlier invocations, kept in runs/<tag>/wall_seconds.txt, is added)."""
     num = Numerics(interpolation=interp, viscous_dt=viscous_dt, **kw)
     case = sdd.build(resolution=resolution, viscosity_ratio=float(v), numerics=num, t_end=t_end)
     out = os.path.join(RUNS, tag)
+    wall_file = os.path.join(out, "wall_seconds.txt")
+    before = float(open(wall_file).read()) if resume and os.path.exists(wall_file) else 0.0
     t0 = time.perf_counter()
-    _, summ = run_case(case, num, out, t_end=t_end, steps_per_chunk=25, frame_every=40,
-                       checkpoint_every=40, quiet=True)
-    wall = time.perf_counter() - t0
+    try:
+        _, summ = run_case(case, num, out, t_end=t_end, steps_per_chunk=25, frame_every=40,
+                           checkpoint_every=checkpoint_every, quiet=quiet, resume=resume)
+    finally:  # also when interrupted: the next --resume adds this invocation's time
+        os.makedirs(out, exist_ok=True)
+        with open(wall_file, "w") as fh:
+            fh.write(repr(before + time.perf_counter() - t0))
+    wall = before + time.perf_counter() - t0
     d = io.read_output(os.path.join(out, "output.h5"))
     t, y, v_y, x = d["bodies/t"], d["bodies/y"][:, 0], d["bodies/v"][:, 0], d["bodies/x"][:, 0]
     dt, res = d["series/dt"], d["series/cg_residual"]
@@ -55,7 +66,7 @@ def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, **
     if t[-1] >= 30.0 - 1e-9:
         at = {"y30": float(np.interp(30.0, t, y)), "uy30": float(np.interp(30.0, t, v_y))}
     info = {"tag": tag, "resolution": resolution, "V": v, "interpolation": interp,
-            "viscous_dt": viscous_dt, "n_particles": case.n, "steps": int(len(t)),
+            "viscous_dt": viscous_dt, "viscous_time": num.viscous_time, "n_particles": case.n, "steps": int(len(t)),
             "wall_seconds": wall, "mean_dt": float(np.mean(dt)), "max_cg_residual": float(res.max()),
             "t_end": float(t[-1]), "precision": "float64", "device": "cpu (2 cores)", **at}
     with open(os.path.join(RES, f"{tag}.json"), "w") as fh:
@@ -66,9 +77,21 @@ def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, **
 
 def main(argv=None):
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=("table", "resolution", "dt", "all"))
-    p.add_argument("--res", type=float, default=6.0, help="d/dp for the Table 1 sweep")
+    p.add_argument("what", choices=("table", "resolution", "dt", "implicit", "production", "all"))
+    p.add_argument("--res", type=float, default=6.0,
+                   help="d/dp for the Table 1 sweep and for 'production'")
+    p.add_argument("--viscous-time", default="explicit", choices=("explicit", "implicit"),
+                   help="Numerics.viscous_time of the 'production' run")
+    p.add_argument("--resume", action="store_true", help="continue the 'production' run")
     a = p.parse_args(argv)
+    if a.what == "production":  # one WHM V = 100 run at d/dp --res, checkpointed every 100 steps
+        tag = f"res{a.res:g}_whm_V100" + ("_implicit" if a.viscous_time == "implicit" else "")
+        one_run(tag, a.res, 100, viscous_time=a.viscous_time, resume=a.resume,
+                checkpoint_every=4, quiet=False)
+        return 0
+    if a.what in ("implicit", "all"):  # the implicit viscous step at the resolution-study sizes
+        for r in (6.0, 8.0):
+            one_run(f"res{r:g}_whm_V100_implicit", r, 100, viscous_time="implicit")
     if a.what in ("resolution", "all"):
         for r in (6.0, 7.0, 8.0):
             one_run(f"res{r:g}_whm_V100", r, 100)

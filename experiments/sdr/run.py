@@ -1,7 +1,7 @@
 """SDR experiment: angular velocity of a neutrally buoyant disc in plane Couette flow against Rep
 (paper section 3.3, Figs. 7-9), H/r = 8, box length 8r, periodic in x, V = 100, WHM.
 
-Usage: python experiments/sdr/run.py [sweep|resolution|forms|all] [--res R]
+Usage: python experiments/sdr/run.py [sweep|resolution|forms|implicit|all] [--res R]
 then   python experiments/sdr/plot.py
 float64, CPU. omega/G is the mean of -omega over the last 20 % of the simulated time (the walls
 turn the disc clockwise, omega < 0 in the code's counter-clockwise convention).
@@ -40,9 +40,10 @@ def t_end_for(rep):
     return float(np.clip(4.0 * rep, 0.05, 30.0))
 
 
-def one(rep, resolution, t_end=None, form="hybrid", tag=None, profiles=False):
+def one(rep, resolution, t_end=None, form="hybrid", tag=None, profiles=False,
+        viscous_time="explicit", theta=0.5):
     tag = tag or f"rep{rep:g}_res{resolution:g}"
-    num = Numerics(viscous_form=form)
+    num = Numerics(viscous_form=form, viscous_time=viscous_time, viscous_theta=theta)
     case = build_sdr(resolution=resolution, re=rep, numerics=num)
     t_end = t_end_for(rep) if t_end is None else t_end
     out = os.path.join(RUNS, tag)
@@ -55,6 +56,7 @@ def one(rep, resolution, t_end=None, form="hybrid", tag=None, profiles=False):
     late = t >= 0.8 * t[-1]
     w = float(-np.mean(om[late]))
     info = {"tag": tag, "Rep": rep, "resolution": resolution, "viscous_form": form,
+            "viscous_time": viscous_time, "viscous_theta": theta,
             "n_particles": case.n, "steps": int(len(t)), "t_end": float(t[-1]),
             "wall_seconds": wall, "omega_over_G": w, "omega_late_std": float(np.std(om[late])),
             "y_drift": float(y[-1] - y[0]), "precision": "float64", "device": "cpu (2 cores)"}
@@ -104,7 +106,7 @@ def save_fields(d, case, tag):
 
 def main(argv=None):
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=("sweep", "resolution", "forms", "all"))
+    p.add_argument("what", choices=("sweep", "resolution", "forms", "implicit", "all"))
     p.add_argument("--res", type=float, default=5.0)
     a = p.parse_args(argv)
     if a.what in ("sweep", "all"):
@@ -117,6 +119,13 @@ def main(argv=None):
         # the viscous-operator comparison behind the choice of viscous_form (NOTES.md)
         for form in ("component", "central"):
             one(1.0, a.res, t_end=4.0, form=form, tag=f"rep1_res{a.res:g}_{form}")
+    if a.what in ("implicit", "all"):
+        # beyond the paper: the implicit viscous step (dt from the advective limit only, so the
+        # low-Rep runs are no longer viscosity-limited); 4 shear times, then omega/G as above
+        for rep in (0.01, 0.1, 1.0):
+            for theta in (0.5, 1.0):
+                one(rep, a.res, t_end=4.0, viscous_time="implicit", theta=theta,
+                    tag=f"rep{rep:g}_res{a.res:g}_implicit_theta{theta:g}")
 
 
 if __name__ == "__main__":
