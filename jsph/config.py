@@ -31,7 +31,8 @@ class Numerics:
     the first steps from rest). cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
-    above 100 cg_tol (the iteration limit was reached before convergence).
+    above 100 cg_tol, or an implicit viscous solve above 100 visc_tol (the iteration limit was
+    reached before convergence).
     cg_precond: 'jacobi' (default; diag(A) of eq 24) or 'none'. cg_warm_start: start CG from the
     previous step's pressure (default) instead of zero (benchmarks/bench_ppe.py measures both).
     viscous_form: the viscous term of eq (21). 'hybrid' (default): the central pair form of eq (14)

@@ -154,6 +154,16 @@ def test_cg_iteration_limit_warns_or_fails(tmp_path, caplog):
                  steps_per_chunk=2, quiet=True)
 
 
+def test_implicit_viscous_iteration_limit_warns(tmp_path, caplog):
+    # one BiCGSTAB iteration cannot reach visc_tol = 1e-10 in the implicit step of this
+    # channel (measured relative residuals 0.17 and 0.075 in its two steps): the run warns
+    case = poiseuille(resolution=10, t_end=0.05)
+    num = Numerics(viscous_time="implicit", visc_maxiter=1, visc_tol=1e-10)
+    with caplog.at_level(logging.WARNING, logger="jsph"):
+        run_case(case, num, tmp_path / "warn", steps_per_chunk=2, quiet=True)
+    assert any("implicit viscous BiCGSTAB residual" in r.message for r in caplog.records)
+
+
 def test_second_run_of_the_same_problem_does_not_recompile(tmp_path):
     """A run of many chunks compiles its chunk once, and a second run_case of an equal case (built
     again from its builder, as a notebook re-run does) compiles nothing: the counter is JAX's own

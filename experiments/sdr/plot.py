@@ -132,6 +132,29 @@ def main():
     one = [s for s in sweep if s["Rep"] == 1.0]
     if one:
         lines.append(f"| hybrid (default) | {one[0]['omega_over_G']:.4f} |")
+    imp = [load(os.path.basename(q)[:-5]) for q in glob.glob(os.path.join(RES, "rep*_implicit_*.json"))]
+    imp = sorted([x for x in imp if x], key=lambda x: (x["Rep"], x["viscous_theta"]))
+    if imp:
+        expl = {x["Rep"]: x for x in sweep}
+        lines += ["", "## Implicit viscous step (`viscous_time=implicit`, beyond the paper; r/dp = 5)",
+                  "", "`python experiments/sdr/run.py implicit`: the step follows the advective "
+                  "limit only, so the low-Rep runs go to 4 shear times in about 240 steps (the "
+                  "explicit runs need about 1000 steps for t = 0.05 at Rep = 0.01). theta = 0.5 is "
+                  "Crank-Nicolson, 1 backward Euler. Wall times were measured with 2-3 other jobs "
+                  "on the 2 cores.", "",
+                  "| Rep | theta | omega/G | late std | t_end | steps | wall s | explicit omega/G "
+                  "(steps) |", "|---|---|---|---|---|---|---|---|"]
+        for x in imp:
+            e = expl.get(x["Rep"])
+            lines.append(f"| {x['Rep']:g} | {x['viscous_theta']:g} | {x['omega_over_G']:.4f} | "
+                         f"{x['omega_late_std']:.4f} | {x['t_end']:.3g} | {x['steps']} | "
+                         f"{x['wall_seconds']:.0f} | "
+                         + (f"{e['omega_over_G']:.4f} ({e['steps']}) |" if e else "- |"))
+        lines += ["", "At Rep = 1 the implicit and explicit values agree within 0.5 %; at Rep <= 0.1 "
+                  "the implicit ones are 0.7-4 % higher (0.494-0.507 against 0.487-0.490), "
+                  "nearer the unbounded Stokes value 0.5, theta = 1 less noisy at Rep = 0.01. "
+                  "Which is nearer the bounded (H/r = 8) value was not settled: we have no "
+                  "reference number for it."]
     lines += ["", "Figures: `sdr_omega.png` (omega/G against Rep, time histories), "
               "`sdr_profiles.png` (velocity through the disc centre), `sdr_streamlines.png`."]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
