@@ -111,7 +111,10 @@ def main():
                   "leaves eq (18), so the step follows the advective (CFL) and force limits and "
                   "the step count grows only as d/dp. `python experiments/sdd/run.py implicit` "
                   "(d/dp 6, 8) and `python experiments/sdd/run.py production --res 18 "
-                  "--viscous-time implicit [--resume]`.", "",
+                  "--viscous-time implicit [--resume]`. The wall times were measured while the "
+                  "2 cores also ran other jobs (the test suite, other experiments), so they are "
+                  "upper bounds; the d/dp 18 run's also include about 12 min during which it was paused "
+                  "for the peer benchmark.", "",
                   "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop "
                   "| u_y(30) | paper u_y | u_y error | explicit u_y(30), same d/dp |",
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
