@@ -208,18 +208,17 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         the linearisation of G (exact, G is affine), preconditioned by 1 / diag(J) when
         ``visc_precond`` is 'jacobi'. Returns (u+, relative residual of the solve;
         0 for 'explicit')."""
-        lap_u = visc_acc(u)
         zero = jnp.zeros((), u.dtype)
         if numerics.viscous_time == "explicit":
-            return jnp.where(active[:, None], u + dt * add_forces(lap_u), wall_u), zero
+            return jnp.where(active[:, None], u + dt * add_forces(visc_acc(u)), wall_u), zero
         theta = numerics.viscous_theta
+        lap_u, d_lap = jax.linearize(visc_acc, u)  # L(u) and its (exact) linear part, one pass
         rhs = jnp.where(active[:, None], u + dt * add_forces((1.0 - theta) * lap_u), wall_u)
 
-        def lhs(v):
-            return jnp.where(active[:, None], v - theta * dt * visc_acc(v), v)
+        def jac(v):  # J v, J = dG/du
+            return jnp.where(active[:, None], v - theta * dt * d_lap(v), v)
 
-        g_u, jac = jax.linearize(lhs, u)
-        b = rhs - g_u
+        b = rhs - jnp.where(active[:, None], u - theta * dt * lap_u, u)  # rhs - G(u)
         precond = None
         if numerics.visc_precond == "jacobi":  # 1 / diag(J), J = I - theta dt d(visc_acc)/du
             inv_diag = 1.0 / jnp.where(active[:, None], 1.0 - theta * dt * visc_diag(), 1.0)
