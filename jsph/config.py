@@ -57,7 +57,8 @@ class Numerics:
     visc_tol / visc_maxiter: relative residual and iteration limit of that solve; a solve ending
     above 100 visc_tol warns (or stops with cg_fail). visc_precond: 'none' (default) or 'jacobi'
     (the diagonal of the implicit operator; measured on the 2-core CPU, float64: -5 % time per
-    step in Poiseuille at R = 40, +3 % in SDD at d/dp = 6, so off by default).
+    step in Poiseuille at R = 40, +3 % in SDD at d/dp = 6, both while another run shared the
+    cores, so within noise; off by default).
     skin: neighbour-list skin in dp.
     """
 
