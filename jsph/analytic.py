@@ -32,3 +32,23 @@ def couette_startup(y, t, height, speed, nu, n_terms=200):
         u = u + (2.0 * speed * (-1) ** k / (k * np.pi) * np.sin(k * np.pi * y / height)
                  * np.exp(-(k**2) * np.pi**2 * nu * t / height**2))
     return u
+
+
+def taylor_green_velocity(x, t, re):
+    """Decaying Taylor-Green vortex in the unit periodic box (wavenumber k = 2 pi):
+
+    u = -cos(k x) sin(k y) F(t), v = sin(k x) cos(k y) F(t),
+    F = exp(-2 k^2 t / Re) = exp(-8 pi^2 t / Re)
+    (exact solution of the incompressible Navier-Stokes equations; Taylor & Green 1937).
+    x: (M, 2). Returns (M, 2).
+    """
+    x = np.asarray(x, dtype=float)
+    k = 2.0 * np.pi
+    f = np.exp(-2.0 * k * k * t / re)
+    return f * np.stack([-np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]),
+                         np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])], axis=-1)
+
+
+def taylor_green_decay(t, re):
+    """Peak-speed decay factor exp(-8 pi^2 t / Re) of :func:`taylor_green_velocity`."""
+    return float(np.exp(-8.0 * np.pi**2 * t / re))

@@ -59,6 +59,24 @@ class Numerics:
     (the diagonal of the implicit operator; measured on the 2-core CPU, float64: -5 % time per
     step in Poiseuille at R = 40, +3 % in SDD at d/dp = 6, both while another run shared the
     cores, so within noise; off by default).
+    time_scheme: 'paper' (default) is the first-order projection of eqs (19)-(26): forces and
+    pressure at the predicted positions r+ = r + u dt + dr, shifting (20) from the positions at n,
+    velocities not corrected for the shift. 'midpoint' (beyond the paper) is second order in the
+    whole step: a half drift r_h = r + u dt/2 (bodies: their rigid half-step), one pair geometry at
+    r_h for everything (forces, rigidity, pressure, shift), a two-stage viscous predictor
+    u_mid = u + dt/2 (L(u) + f - grad p^n / rho), u* = u + dt (L(u_mid) + f), the PPE (24) with
+    the divergence of the end configuration, div(u*) - dt/2 tr(G* G*) to O(dt^2), the corrector
+    u^{n+1} = u* - dt grad p / rho, then r^{n+1} = r + dt/2 (u + u^{n+1}) + dr with the shift of
+    eq (20) computed at r_h, bounded by ``shift_cap`` and with the velocity carried to the
+    shifted position by a first-order Taylor step u += grad(u) dr (the corrected gradient, eq 13).
+    shift_cap: the bound |dr| <= shift_cap r_av of the midpoint scheme
+    (operators.shifting_displacement; 0 leaves eq (20) unbounded; unused by 'paper').
+    wall_pressure: 'zero_gradient' (default, the paper) drops wall pairs from eq (24) and from the
+    pressure gradient (dp/dn = 0 at walls). 'extrapolated' (beyond the paper, after Adami et al.
+    2012) makes the wall particles PPE unknowns with the same symmetric pair weights, their rows
+    extrapolating the neighbours' pressure with the hydrostatic increment of body force and
+    buoyancy (ppe.wall_pressure_rhs; walls move at constant velocity, so their acceleration is
+    0), and keeps wall pairs in the pressure gradient: the pressure then pushes fluid off walls.
     skin: neighbour-list skin in dp.
     """
 
@@ -83,6 +101,9 @@ class Numerics:
     visc_tol: float = 1e-6
     visc_maxiter: int = 500
     visc_precond: str = "none"
+    time_scheme: str = "paper"
+    shift_cap: float = 0.05
+    wall_pressure: str = "zero_gradient"
     skin: float = 0.6
     capacity_multiplier: float = 1.3
 
@@ -104,6 +125,12 @@ class Numerics:
         check_range("visc_tol", self.visc_tol, 0.0, 1e-2, low_open=True)
         check_range("visc_maxiter", self.visc_maxiter, 1, 100000)
         check_choice("visc_precond", self.visc_precond, ("none", "jacobi"))
+        check_choice("wall_pressure", self.wall_pressure, ("zero_gradient", "extrapolated"))
+        check_choice("time_scheme", self.time_scheme, ("paper", "midpoint"))
+        check_range("shift_cap", self.shift_cap, 0.0, 1.0)
+        if self.time_scheme == "midpoint" and self.viscous_time != "explicit":
+            raise ValueError("time_scheme = 'midpoint' takes viscous_time = 'explicit' (its two-stage"
+                             f" viscous predictor); got viscous_time = {self.viscous_time!r}")
         check_range("skin", self.skin, 0.0, 3.0, low_open=True)
         check_range("capacity_multiplier", self.capacity_multiplier, 1.0, 10.0)
 

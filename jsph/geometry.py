@@ -39,10 +39,11 @@ def wall_layers(box, dp, n_layers, walled):
     inside = (pts[:, 0] > 0) & (pts[:, 0] < lx) & (pts[:, 1] > 0) & (pts[:, 1] < ly)
     pts = pts[~inside]
     side = np.full(len(pts), -1)
-    side[pts[:, 1] < 0] = 2
-    side[pts[:, 1] > ly] = 3
-    side[(pts[:, 0] < 0) & (side < 0)] = 0
-    side[(pts[:, 0] > lx) & (side < 0)] = 1
+    # corner blocks belong to the left/right walls (a moving lid ends at the corners)
+    side[pts[:, 0] < 0] = 0
+    side[pts[:, 0] > lx] = 1
+    side[(pts[:, 1] < 0) & (side < 0)] = 2
+    side[(pts[:, 1] > ly) & (side < 0)] = 3
     return pts, side
 
 

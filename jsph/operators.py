@@ -201,15 +201,26 @@ def rigid_pair_weight(pairs: Pairs, is_solid, body):
     return jnp.where(same, 0.0, 1.0).astype(pairs.r.dtype)
 
 
-def shifting_displacement(pairs: Pairs, n: int, u_max, dt, zeta, movable):
+def shifting_displacement(pairs: Pairs, n: int, u_max, dt, zeta, movable, cap=None):
     """Artificial particle displacement (eq 20, Xu et al. 2009):
 
     dr_i = zeta * max_k |u_k| * sum_j (x_ij / r_ij^3) r_av,i^2 * dt, with r_av,i = sum_j r_ij / J_n,
     applied only where ``movable`` (fluid particles). Returns (N, 2).
+
+    ``cap`` (optional, beyond the paper): |dr_i| is bounded by ``cap * r_av,i``. The sum grows as
+    1 / r^3 when two particles approach, so on a disordered set a few particles get shifts of
+    several spacings (17.8 dp measured on a lattice perturbed by 0.2 dp); the bound keeps the
+    shift a small, dt-independent fraction of the spacing where the formula is singular.
     """
     m = pairs.mask.astype(pairs.r.dtype)
     count = pair_sum(pairs, m, n)
     r_av = pair_sum(pairs, m * pairs.r, n) / jnp.maximum(count, 1.0)
     s = pair_sum(pairs, (m / pairs.r**3)[:, None] * pairs.x_ij, n)
     dr = zeta * u_max * dt * (r_av**2)[:, None] * s
+    if cap is not None:
+        mag2 = jnp.sum(dr * dr, axis=-1)
+        lim = cap * r_av
+        big = mag2 > lim * lim
+        scale = lim / jnp.sqrt(jnp.where(big, mag2, 1.0))  # double-where: finite gradient at 0
+        dr = jnp.where(big[:, None], dr * scale[:, None], dr)
     return jnp.where(movable[:, None], dr, 0.0)

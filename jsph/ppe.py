@@ -28,17 +28,22 @@ from jsph import operators
 from jsph.pairs import Pairs, pair_sum
 
 
-def ppe_weights(pairs: Pairs, psi, rho_plus, active):
+def ppe_weights(pairs: Pairs, psi, rho_plus, active, wall_unknowns: bool = False):
     """Symmetric pair weights w_ij >= 0 of the scaled eq (24).
 
     Multiplying row i of eq (15) (with phi = 1/rho+) by -(2 + a^kk_i) / (8 psi_i) gives
     sum_j w_ij (p_i - p_j) with w_ij = -phi_ij F_ij / (psi_i psi_j), symmetric in i, j because
     phi_ij (eq 16) and F_ij are. Pairs touching a wall get w = 0: that is the zero-gradient
-    (Neumann) wall condition of the paper, p_wall = p_i. Returns (P,).
+    (Neumann) wall condition of the paper, p_wall = p_i. With ``wall_unknowns`` only wall-wall
+    pairs get w = 0 and the wall particles become unknowns (:func:`wall_pressure_rhs`).
+    Returns (P,).
     """
     phi = 1.0 / rho_plus
     phi_ij = operators.harmonic_mean(phi[pairs.i], phi[pairs.j])
-    both = active[pairs.i] & active[pairs.j] & pairs.mask
+    if wall_unknowns:  # wall particles are unknowns too: every pair but wall-wall is coupled
+        both = (active[pairs.i] | active[pairs.j]) & pairs.mask
+    else:
+        both = active[pairs.i] & active[pairs.j] & pairs.mask
     w = -phi_ij * pairs.f_ij / (psi[pairs.i] * psi[pairs.j])
     return jnp.where(both, w, 0.0)
 
@@ -50,17 +55,36 @@ def ppe_apply(pairs: Pairs, weights, active, p):
     return jnp.where(active, lap, p)
 
 
-def ppe_rhs(div_u, dt, psi, a, active):
+def ppe_rhs(div_u, dt, psi, a, active, wall_b=None, unknowns=None):
     """Right-hand side of the scaled eq (24): b_i = -(2 + a^kk_i) / (8 psi_i) div(u+)_i / dt.
 
     With all-Neumann walls (or periodic sides) A has the constants as null space; the mean of b over
-    the active particles is removed so the system is consistent.
+    the active particles is removed so the system is consistent. With wall particles as unknowns
+    (``wall_b``, the wall rows of :func:`wall_pressure_rhs`, on the rows ``unknowns``) the whole
+    sum of b is still removed from the divergence rows only: the wall rows carry the exact
+    extrapolation condition, and their diagonals can be small.
     """
     b = -div_u / dt / (operators.laplacian_factor(a) * psi)
     b = jnp.where(active, b, 0.0)
     nact = jnp.maximum(jnp.sum(active), 1)
+    if wall_b is None:
+        mean = jnp.sum(b) / nact
+        return jnp.where(active, b - mean, 0.0)
+    b = jnp.where(active, b, jnp.where(unknowns, wall_b, 0.0))
     mean = jnp.sum(b) / nact
-    return jnp.where(active, b - mean, 0.0)
+    return jnp.where(active, b - mean, b)
+
+
+def wall_pressure_rhs(pairs: Pairs, weights, acc, n: int):
+    """Wall rows of the extrapolated wall pressure (beyond the paper; after Adami et al. 2012).
+
+    Wall particle i gets sum_j w_ij (p_i - p_j) = sum_j w_ij rho_j (f_j - a_wall) . x_ij over its
+    fluid and solid neighbours j, with the same symmetric weights w_ij as eq (24): the wall pressure
+    is the weighted mean of its neighbours' pressures plus the hydrostatic increment of the
+    acceleration rho_j (f_j - a_wall) over x_ij = x_i - x_j. ``acc`` (N, 2) is that
+    rho_j (f_j - a_wall) per particle. Returns (N,) (only the wall rows are used).
+    """
+    return pair_sum(pairs, weights * jnp.sum(acc[pairs.j] * pairs.x_ij, axis=-1), n)
 
 
 class PPEMatrix(eqx.Module):

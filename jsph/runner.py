@@ -180,6 +180,7 @@ def run_case(
         n_frames, n_series = int(arr["meta/frames"]), int(arr["meta/series"])
         io.truncate(h5, n_frames, n_series)
         chunk = int(arr["meta/chunk"])
+        ckpt_t = float(state.t)
         log.info("resumed from %s at t = %.6g (step %d)", ckpt, float(state.t), int(state.step))
     else:
         if resume:
@@ -195,7 +196,7 @@ def run_case(
                          dtype=np.asarray(state.r).dtype)
         io.append_frame(h5, float(state.t), int(state.step), state.r, state.u, state.p)
         chunk = 0
-        _checkpoint(ckpt, state, nbrs, h5, chunk)
+        ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk)
 
     bar = _progress(t_end, quiet, case.name)
     if bar is not None:
@@ -231,13 +232,13 @@ def run_case(
                 raise SimulationError(
                     f"run diverged at step {int(state.step) + k + 1}, t = {float(diag.t[k]):.6g}: "
                     f"{' and '.join(what)}; the last good checkpoint is {ckpt} (t = "
-                    f"{float(state.t):.6g})"
+                    f"{ckpt_t:.6g}); the output holds the frames up to t = {float(state.t):.6g}"
                 )
             msg = solver_limit_message(diag, ran, numerics, f"near t = {float(state.t):.6g}")
             if msg:
                 if numerics.cg_fail:
                     raise SimulationError(msg + "; stopping because cg_fail is set; the last good "
-                                          f"checkpoint is {ckpt}")
+                                          f"checkpoint is {ckpt} (t = {ckpt_t:.6g})")
                 log.warning("%s", msg)
             state, nbrs = new_state, new_nbrs
             chunk += 1
@@ -249,7 +250,7 @@ def run_case(
             if chunk % frame_every == 0 or done:
                 io.append_frame(h5, float(state.t), int(state.step), state.r, state.u, state.p)
             if chunk % checkpoint_every == 0 or done:
-                _checkpoint(ckpt, state, nbrs, h5, chunk)
+                ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk)
             if bar is not None:
                 el = time.perf_counter() - t_chunk
                 its = diag.cg_iterations[ran]
@@ -275,6 +276,8 @@ def run_case(
 
 
 def _checkpoint(path, state, nbrs, h5, chunk):
+    """Write the atomic checkpoint of ``state`` (with the output's frame and series counts);
+    returns its time."""
     nf, ns = io.counts(h5)
     arrays = state_to_arrays(state)
     arrays["nbrs/idx"] = np.asarray(nbrs.idx)
@@ -283,3 +286,4 @@ def _checkpoint(path, state, nbrs, h5, chunk):
     arrays["meta/series"] = np.asarray(ns)
     arrays["meta/chunk"] = np.asarray(chunk)
     io.save_checkpoint(path, arrays)
+    return float(state.t)

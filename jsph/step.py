@@ -19,10 +19,15 @@ from jax.scipy.sparse.linalg import bicgstab
 from jsph import operators, phases, ppe, rigid, walls
 from jsph.case import Case, Params
 from jsph.config import Numerics
-from jsph.pairs import (make_neighbor_fns, make_space, pair_geometry, pair_sum, row_width,
-                        support_capacity)
+from jsph.pairs import (
+    make_neighbor_fns,
+    make_space,
+    pair_geometry,
+    pair_sum,
+    row_width,
+    support_capacity,
+)
 from jsph.phases import FLUID, SOLID, WALL
-
 
 CENTRAL_STIFFNESS = 3.0  # largest eigenvalue of (lap + 2 grad div) over that of lap, eq (18) note
 
@@ -32,6 +37,28 @@ def safe_norm(v):
     s2 = jnp.sum(v * v, axis=-1)
     pos = s2 > 0
     return jnp.where(pos, jnp.sqrt(jnp.where(pos, s2, 1.0)), 0.0)
+
+
+def taylor_shift_velocity(u, grad_u, dr):
+    """u(r + dr) ~ u + grad(u) dr: the velocity carried to the shifted position to first order
+    (beyond the paper, which leaves it unchanged); grad_u (N, 2, 2) from eq (13). (N, 2)."""
+    return u + jnp.einsum("nmk,nk->nm", grad_u, dr)
+
+
+def end_divergence(grad_u, dt):
+    """Divergence of u at the end of a step drifting by dt/2 (beyond the paper).
+
+    With the projection at the midpoint r_h and r^{n+1} = r_h + u dt/2, the Jacobian of the map
+    is I + (dt/2) G, so div_{n+1}(u) = tr(G (I + dt/2 G)^-1) = tr(G) - (dt/2) tr(G G) + O(dt^2).
+    grad_u (N, 2, 2). Returns (N,)."""
+    return jnp.trace(grad_u, axis1=1, axis2=2) - 0.5 * dt * jnp.einsum("nmk,nkm->n", grad_u,
+                                                                          grad_u)
+
+
+def hydrostatic_acceleration(rho, body_force, gravity):
+    """rho (f + (1 - 1/rho) g): the pressure gradient of the fluid at rest in the reduced pressure
+    of eq (4), per particle (N, 2); the wall rows of the extrapolated wall pressure use it."""
+    return rho[:, None] * body_force + (rho - 1.0)[:, None] * gravity
 
 
 class State(eqx.Module):
@@ -232,6 +259,40 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         res = jnp.where(bn > 0, jnp.linalg.norm(r) / jnp.where(bn > 0, bn, 1.0), zero)
         return u + x, res
 
+    wall_unknowns = numerics.wall_pressure == "extrapolated"
+
+    def project(pairs, psi, a, a_inv, rho_w, div, dt, p_prev, params: Params):
+        """Eq (24)-(25) pressure of one step: solve the PPE with source ``div`` (the divergence to
+        remove) and weights from ``rho_w``; return (p, grad p, relative residual, CG iterations,
+        overflow). Walls per ``numerics.wall_pressure``: 'zero_gradient' drops wall pairs,
+        'extrapolated' makes the wall particles unknowns (ppe.wall_pressure_rhs)."""
+        w = ppe.ppe_weights(pairs, psi, rho_w, active, wall_unknowns=wall_unknowns)
+        if wall_unknowns:
+            unknowns = active | (pair_sum(pairs, w, n) > 0)
+            acc = hydrostatic_acceleration(rho_w, params.body_force, params.gravity)
+            wall_b = ppe.wall_pressure_rhs(pairs, w, acc, n)
+            b = ppe.ppe_rhs(div, dt, psi, a, active, wall_b=wall_b, unknowns=unknowns)
+            grad_weight = None
+        else:
+            unknowns = active
+            b = ppe.ppe_rhs(div, dt, psi, a, active)
+            grad_weight = active[pairs.j]
+        p_start = p_prev if numerics.cg_warm_start else jnp.zeros_like(p_prev)
+        jacobi = numerics.cg_precond == "jacobi"
+        A = ppe.assemble_ppe(pairs, w, unknowns)
+        p, res = ppe.solve_pressure(
+            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=jacobi
+        )
+        if numerics.count_cg:
+            cg_its = ppe.count_cg_iterations(
+                jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
+                jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
+                jacobi=jacobi)
+        else:
+            cg_its = jnp.asarray(-1)
+        grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)
+        return p, grad_p, res, cg_its, A.overflow
+
     def time_step(state: State, params: Params, central):
         """Eq (18): dt = gamma min_j (h / |u_j|, Re h^2 rho_j / mu_j), over non-wall particles.
 
@@ -308,6 +369,28 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         r = jnp.asarray(case.positions) if state is None else state.r
         return nbr_fns.allocate(r + offset, extra_capacity=extra_capacity)
 
+    def finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its, visc_res, div_max,
+                    u_max, overflow):
+        """The new :class:`State` and the step's :class:`Diagnostics` (escape and finiteness
+        checks); ``bodies`` = (body_x, body_u, body_theta, body_omega) at n + 1."""
+        bx_new, bu_new, theta_new, bo_new = bodies
+        new = State(
+            r=r_new, u=u_new, p=p, rho=rho, mu=mu, t=state.t + dt, step=state.step + 1,
+            body_x=bx_new, body_u=bu_new, body_theta=theta_new, body_omega=bo_new,
+        )
+        lo = jnp.where(per_j, -jnp.inf, -0.5 * dp)
+        hi = jnp.where(per_j, jnp.inf, box_j + 0.5 * dp)
+        out = jnp.any((r_new < lo) | (r_new > hi), axis=-1) & active
+        finite = jnp.all(jnp.isfinite(r_new)) & jnp.all(jnp.isfinite(u_new)) & jnp.isfinite(dt)
+        diag = Diagnostics(
+            t=new.t, dt=dt, cg_residual=res, cg_iterations=jnp.asarray(cg_its, jnp.int32),
+            visc_residual=visc_res, div_max=div_max, u_max=u_max,
+            overflow=overflow.astype(bool),
+            n_escaped=jnp.sum(out).astype(jnp.int32), finite=finite, body_x=bx_new, body_u=bu_new,
+            body_theta=theta_new, body_omega=bo_new,
+        )
+        return new, diag
+
     def step(carry, params: Params):
         state, nbrs = carry
         r, u = state.r, state.u
@@ -353,25 +436,11 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         # --- eqs (22)-(23): intermediate number density and density
         div_plus = operators.divergence(pairs, u_plus, psi, a_inv)
         rho_plus = rho * (1.0 - dt * div_plus)
-        # --- eq (24): pressure Poisson equation, zero-gradient walls, warm start
-        w = ppe.ppe_weights(pairs, psi, rho_plus, active)
-        b = ppe.ppe_rhs(div_plus, dt, psi, a, active)
-        p_start = state.p if numerics.cg_warm_start else jnp.zeros_like(state.p)
-        jacobi = numerics.cg_precond == "jacobi"
-        A = ppe.assemble_ppe(pairs, w, active)
-        overflow = overflow | A.overflow
-        p, res = ppe.solve_pressure(
-            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=jacobi
-        )
-        if numerics.count_cg:
-            cg_its = ppe.count_cg_iterations(
-                jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
-                jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
-                jacobi=jacobi)
-        else:
-            cg_its = jnp.asarray(-1)
+        # --- eq (24): pressure Poisson equation (walls per numerics.wall_pressure), warm start
+        p, grad_p, res, cg_its, a_over = project(pairs, psi, a, a_inv, rho_plus, div_plus, dt,
+                                                 state.p, params)
+        overflow = overflow | a_over
         # --- eq (25): corrector
-        grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=active[pairs.j])
         u_new = jnp.where(active[:, None], u_plus - dt * grad_p / rho_plus[:, None], wall_u)
         div_new = operators.divergence(pairs, walls.wall_velocity(pairs, u_new, kind, wall_u),
                                        psi, a_inv)
@@ -402,23 +471,110 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
                 state.body_x, state.body_u, state.body_omega, state.body_theta)
         r_new = wrap(jnp.where((kind == WALL)[:, None], r, r_new))
         u_new = jnp.where((kind == WALL)[:, None], u_w, u_new)
-        new = State(
-            r=r_new, u=u_new, p=p, rho=rho, mu=mu, t=state.t + dt, step=state.step + 1,
-            body_x=bx_new, body_u=bu_new, body_theta=theta_new, body_omega=bo_new,
-        )
-        lo = jnp.where(per_j, -jnp.inf, -0.5 * dp)
-        hi = jnp.where(per_j, jnp.inf, box_j + 0.5 * dp)
-        out = jnp.any((r_new < lo) | (r_new > hi), axis=-1) & active
-        finite = jnp.all(jnp.isfinite(r_new)) & jnp.all(jnp.isfinite(u_new)) & jnp.isfinite(dt)
-        diag = Diagnostics(
-            t=new.t, dt=dt, cg_residual=res, cg_iterations=jnp.asarray(cg_its, jnp.int32),
-            visc_residual=visc_res,
-            div_max=div_max, u_max=u_max,
-            overflow=overflow.astype(bool),
-            n_escaped=jnp.sum(out).astype(jnp.int32), finite=finite, body_x=bx_new, body_u=bu_new,
-            body_theta=theta_new, body_omega=bo_new,
-        )
+        bodies = (bx_new, bu_new, theta_new, bo_new)
+        new, diag = finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
+                                visc_res, div_max, u_max, overflow)
         return (new, nbrs), diag
+
+    def central_proxy(state: State):
+        """The particles of :func:`central_mask` for the eq-(18) limit of the midpoint step, taken
+        before its single pair pass: the solids and every particle whose interpolated viscosity
+        (eqs 7-8, from the previous step) differs from the fluid's, i.e. that has a solid
+        neighbour. (N,) bool."""
+        if form == "component":
+            return jnp.zeros(n, bool)
+        if form == "central":
+            return jnp.ones(n, bool)
+        return is_solid | (jnp.abs(state.mu - 1.0) > 1e-9)
+
+    def step_midpoint(carry, params: Params):
+        """One second-order step (``time_scheme='midpoint'``; the stages are listed in
+        :class:`jsph.config.Numerics`). One neighbour update and one pair geometry, at r_h."""
+        state, nbrs = carry
+        r, u = state.r, state.u
+        # --- eq (18): adaptive time step
+        dt, u_max = time_step(state, params, central_proxy(state))
+        if dt_reduce is not None:
+            dt = dt_reduce(dt)
+        half = 0.5 * dt
+        is_wall = (kind == WALL)[:, None]
+        # --- half drift: fluid r + u dt/2, bodies their rigid motion over dt/2, walls fixed
+        r_h = jnp.where(is_wall, r, r + half * u)
+        if nb:
+            bsafe = jnp.minimum(body, nb - 1)
+            lever = jax.vmap(displacement)(r, state.body_x[bsafe])
+            bx_h = wrap(state.body_x + half * state.body_u)
+            r_solid = bx_h[bsafe] + rigid.rotate(lever, half * state.body_omega[bsafe])
+            r_h = jnp.where(is_solid[:, None], r_solid, r_h)
+        else:
+            bx_h = state.body_x
+        r_h = wrap(r_h)
+        nbrs = nbrs.update(r_h + offset)
+        pairs = geometry(r_h, nbrs)
+        overflow = nbrs.did_buffer_overflow | pairs.overflow
+        psi, a, a_inv = kernel_sums(pairs)
+        rho, mu = properties(pairs, params)  # eqs (6)-(8) at the midpoint
+        pw = (operators.rigid_pair_weight(pairs, is_solid, body)
+              if nb and numerics.rigid_pairs == "exclude" else None)
+        f_b = params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
+        if nb:
+            own_c, oth_c = phases.body_colors(pairs, kind, body, h)
+            f_rep = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
+            f_b = f_b + f_rep / rho[:, None]
+
+        def visc_acc(v):  # div(mu grad v) / (rho Re) with v's wall rows extrapolated (eq 21)
+            v_w = walls.wall_velocity(pairs, v, kind, wall_u)
+            return viscous_term(pairs, v_w, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
+
+        # --- eq (21), two stages: the viscous term at the midpoint velocity (the previous
+        # pressure gradient stands in for the projection there)
+        grad_p_prev = operators.gradient(pairs, state.p, psi, a_inv,
+                                         pair_weight=None if wall_unknowns else active[pairs.j])
+        u_mid = u + half * (visc_acc(u) + f_b - grad_p_prev / rho[:, None])
+        u_star = jnp.where(active[:, None], u + dt * (visc_acc(u_mid) + f_b), wall_u)
+        u_star = walls.wall_velocity(pairs, u_star, kind, wall_u)
+        # --- eq (24) with the divergence of the end configuration
+        div_star = end_divergence(operators.velocity_gradient(pairs, u_star, psi, a_inv), dt)
+        p, grad_p, res, cg_its, a_over = project(pairs, psi, a, a_inv, rho, div_star, dt,
+                                                 state.p, params)
+        overflow = overflow | a_over
+        # --- eq (25): corrector
+        u_new = jnp.where(active[:, None], u_star - dt * grad_p / rho[:, None], wall_u)
+        # --- eqs (9)-(11): rigidity at the midpoint configuration
+        if nb:
+            u_new, bu_new, bo_new = rigid.apply_rigidity(r_h, u_new, psi, kind, body, nb, bx_h,
+                                                         displacement)
+        # --- eq (20) at r_h, bounded, with the Taylor correction of the shifted velocity
+        dr_shift = operators.shifting_displacement(
+            pairs, n, u_max, dt, numerics.zeta, is_fluid,
+            cap=numerics.shift_cap if numerics.shift_cap > 0 else None)
+        u_avg = walls.wall_velocity(pairs, 0.5 * (u + u_new), kind, wall_u)
+        grad_avg = operators.velocity_gradient(pairs, u_avg, psi, a_inv)
+        r_new = r + half * (u + u_new) + dr_shift
+        u_new = jnp.where(is_fluid[:, None], taylor_shift_velocity(u_new, grad_avg, dr_shift),
+                          u_new)
+        if nb:
+            dth = half * (state.body_omega + bo_new)
+            bx_new = wrap(state.body_x + half * (state.body_u + bu_new))
+            lever_new = rigid.rotate(lever, dth[bsafe])
+            r_new = jnp.where(is_solid[:, None], bx_new[bsafe] + lever_new, r_new)
+            u_new = jnp.where(is_solid[:, None],
+                              bu_new[bsafe] + rigid.perp(bo_new[bsafe], lever_new), u_new)
+            theta_new = state.body_theta + dth
+        else:
+            bx_new, bu_new, bo_new, theta_new = (
+                state.body_x, state.body_u, state.body_omega, state.body_theta)
+        r_new = wrap(jnp.where(is_wall, r, r_new))
+        u_new = jnp.where(is_wall, walls.wall_velocity(pairs, u_new, kind, wall_u), u_new)
+        div_new = operators.divergence(pairs, u_new, psi, a_inv)  # at r_h (diagnostic)
+        div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
+        bodies = (bx_new, bu_new, theta_new, bo_new)
+        new, diag = finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
+                                jnp.zeros((), dt.dtype), div_max, u_max, overflow)
+        return (new, nbrs), diag
+
+    if numerics.time_scheme == "midpoint":
+        step = step_midpoint  # noqa: F811
 
     return Stepper(init=init, step=step, allocate=allocate, displacement=displacement,
                    geometry=geometry, numerics=numerics, h=h, rebuild=rebuild)

@@ -6,7 +6,7 @@ a :class:`jsph.case.Case`.
 
 from __future__ import annotations
 
-from jsph.cases import channels, ddd, sdd, sed, shear, suspension
+from jsph.cases import channels, ddd, sdd, sed, shear, single_phase, suspension
 from jsph.cases.box import build_box
 
 CASES = {
@@ -27,6 +27,10 @@ CASES = {
                    "body-force-driven plane Poiseuille start-up (analytic series)"),
     "couette": (channels.couette, channels.DEFAULTS_COUETTE,
                 "moving-wall plane Couette start-up (analytic series)"),
+    "taylor_green": (single_phase.taylor_green, single_phase.DEFAULTS_TAYLOR_GREEN,
+                     "decaying Taylor-Green vortex in a periodic box (exact solution)"),
+    "cavity": (single_phase.cavity, single_phase.DEFAULTS_CAVITY,
+               "lid-driven cavity (Ghia, Ghia & Shin 1982)"),
 }
 
 __all__ = ["CASES", "build_box"]

@@ -1,0 +1,211 @@
+"""Lid-driven cavity at Re = 100, 400 and 1000 against Ghia, Ghia & Shin (1982), and the wall
+clearance of the fluid particles.
+
+Unit square, walls on all four sides (3-4 layers of wall particles), the lid y = 1 moving at u = 1
+from rest at t = 0 (``jsph.cases.single_phase.cavity``). Each run (scheme, Re, particles across)
+goes through ``jsph.runner.run_case`` (HDF5 frames every 50 steps, checkpoints: --resume continues
+a killed run) to t_end lid-travel times. From the frames:
+  ghia_max_dev_u / _v: largest |u - u_Ghia| over the interior points of Table I (u on x = 0.5) and
+      Table II (v on y = 0.5) (``jsph.reference_data``; the end points on the walls are left out,
+      as is the Re 400 misprint), in lid speeds, at the last frame. The SPH velocity at a point is
+      the quintic-kernel Shepard average over fluid and wall particles (the wall particles carry
+      their extrapolated no-slip velocity, so the average is not biased next to the walls).
+  steady_change: the largest change of those sampled profiles over the last 10 % of the run.
+  min_surface_clearance: the smallest distance of a fluid particle to the wall surface over all
+      frames, in dp (the first fluid layer starts at 0.5 dp); min_wall_particle_distance: the
+      smallest fluid-to-wall-particle distance over all frames, in dp (starts at 1 dp).
+float64. Usage: python experiments/cavity/run.py [--resume] [--only KEY] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import numpy as np  # noqa: E402
+
+from jsph import io, reference_data  # noqa: E402
+from jsph.cases.single_phase import cavity, wall_clearance  # noqa: E402
+from jsph.config import Numerics  # noqa: E402
+from jsph.phases import FLUID, WALL  # noqa: E402
+from jsph.provenance import git_info, machine_info  # noqa: E402
+from jsph.runner import SimulationError, run_case  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def quintic(q):
+    return np.where(q < 3, np.maximum(3 - q, 0) ** 5 - 6 * np.maximum(2 - q, 0) ** 5
+                    + 15 * np.maximum(1 - q, 0) ** 5, 0.0)
+
+
+def sample(r, u, pts, h):
+    """Shepard average of u (M, 2) at pts (P, 2) with the quintic kernel of smoothing length h."""
+    d = pts[:, None, :] - r[None]
+    w = quintic(np.sqrt(np.sum(d * d, axis=-1)) / h)
+    return (w @ u) / np.maximum(w.sum(1), 1e-300)[:, None]
+
+
+def centrelines(r, u, h):
+    gu = sample(r, u, np.stack([np.full_like(reference_data.GHIA_Y, 0.5),
+                                reference_data.GHIA_Y], -1), h)[:, 0]
+    gv = sample(r, u, np.stack([reference_data.GHIA_X,
+                                np.full_like(reference_data.GHIA_X, 0.5)], -1), h)[:, 1]
+    return gu, gv
+
+
+def ghia_deviation(re, gu, gv):
+    """Largest |u - u_Ghia| (Table I) and |v - v_Ghia| (Table II) at the interior points."""
+    keep_u = np.arange(1, len(reference_data.GHIA_Y) - 1)
+    keep_v = [k for k in range(1, len(reference_data.GHIA_X) - 1)
+              if k not in reference_data.GHIA_V_EXCLUDE.get(re, ())]
+    du = np.abs(gu - reference_data.GHIA_U[re])[keep_u]
+    dv = np.abs(gv - reference_data.GHIA_V[re])[keep_v]
+    return float(du.max()), float(dv.max())
+
+
+def run_one(spec, resume):
+    num = Numerics(**spec["numerics"])
+    re, res = spec["re"], spec["resolution"]
+    case = cavity(re=re, resolution=res, t_end=spec["t_end"], numerics=num)
+    key = spec["key"]
+    out = os.path.join(HERE, "runs", key)
+    t0 = time.perf_counter()
+    error = None
+    try:
+        run_case(case, num, out, resume=resume, quiet=True, steps_per_chunk=50, frame_every=1,
+                 checkpoint_every=4)
+    except SimulationError as e:
+        error = str(e)
+    wall = time.perf_counter() - t0
+    data = io.read_output(os.path.join(out, "output.h5"))
+    fr = {k: data[f"frames/{k}"] for k in ("time", "position", "velocity")}
+    f = case.kind == FLUID
+    wl = case.kind == WALL
+    h = num.h_factor * case.dp
+    surf, part, times = [], [], np.asarray(fr["time"])
+    for k in range(len(times)):
+        rk = np.asarray(fr["position"][k])
+        s_, p_ = wall_clearance(rk[f], rk[wl])
+        surf.append(s_ / case.dp)
+        part.append(p_ / case.dp)
+    rk, uk = np.asarray(fr["position"][-1]), np.asarray(fr["velocity"][-1])
+    gu, gv = centrelines(rk, uk, h)
+    k0 = int(np.searchsorted(times, 0.9 * times[-1]))
+    gu0, gv0 = centrelines(np.asarray(fr["position"][k0]), np.asarray(fr["velocity"][k0]), h)
+    row = {"key": key, "scheme": spec["scheme"], "numerics": spec["numerics"], "re": re,
+           "resolution": res, "n_particles": case.n, "t_end": float(times[-1]),
+           "error": error, "wall_seconds": wall, "precision": "float64", "git": git_info(ROOT),
+           "min_surface_clearance_dp": float(np.min(surf)),
+           "min_wall_particle_distance_dp": float(np.min(part)),
+           "clearance_sampled_every_steps": 50,
+           "steady_change": float(max(np.max(np.abs(gu - gu0)), np.max(np.abs(gv - gv0)))),
+           "u_centreline": gu.tolist(), "v_centreline": gv.tolist(),
+           "clearance_history": {"t": times.tolist(), "surface_dp": surf, "wall_particle_dp": part}}
+    if int(re) in reference_data.GHIA_U:
+        row["ghia_max_dev_u"], row["ghia_max_dev_v"] = ghia_deviation(int(re), gu, gv)
+    return row
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--config", default=os.path.join(HERE, "config.json"))
+    ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--only", default=None)
+    args = ap.parse_args()
+    cfg = json.load(open(args.config))
+    res_dir = os.path.join(HERE, "results")
+    os.makedirs(res_dir, exist_ok=True)
+    for spec in cfg["runs"]:
+        key = spec["key"] = f"{spec['scheme']}_re{int(spec['re'])}_n{spec['resolution']}"
+        path = os.path.join(res_dir, key + ".json")
+        if (args.only and args.only not in key) or (os.path.exists(path) and not args.only):
+            continue
+        print("running", key, flush=True)
+        row = run_one(spec, args.resume)
+        print({k: v for k, v in row.items() if not isinstance(v, (list, dict))}, flush=True)
+        with open(path, "w") as fh:
+            json.dump(row, fh, indent=1)
+    collect(res_dir)
+
+
+def collect(res_dir):
+    rows = [json.load(open(os.path.join(res_dir, f))) for f in sorted(os.listdir(res_dir))
+            if f.endswith(".json")]
+    metrics = []
+    for r in rows:
+        tag = f"{r['scheme']} Re {int(r['re'])} n {r['resolution']} t {r['t_end']:.3g}"
+        base = {"resolution": r["resolution"], "n_particles": r["n_particles"],
+                "precision": "float64", "t": r["t_end"]}
+        if "ghia_max_dev_u" in r:
+            for k in ("ghia_max_dev_u", "ghia_max_dev_v"):
+                metrics.append({"name": f"{k} {tag}", "max_abs_deviation_lid_speeds": r[k],
+                                "reference": "Ghia, Ghia & Shin 1982, Tables I-II", **base})
+        metrics.append({"name": f"min wall-particle distance {tag}",
+                        "criterion": "fluid never within 0.5 dp of a wall particle",
+                        "value": r["min_wall_particle_distance_dp"],
+                        "passed": r["min_wall_particle_distance_dp"] >= 0.5 and not r["error"],
+                        **base})
+        metrics.append({"name": f"min surface clearance {tag} (ours, no reference)",
+                        "value_dp": r["min_surface_clearance_dp"], **base})
+    targets = {(100, 50): 0.02, (1000, 100): 0.04}
+    for r in rows:
+        tgt = targets.get((int(r["re"]), r["resolution"]))
+        if tgt and r["scheme"] == "midpoint" and "ghia_max_dev_u" in r:
+            v = max(r["ghia_max_dev_u"], r["ghia_max_dev_v"])
+            metrics.append({"criterion": f"Re {int(r['re'])}, {r['resolution']} across: largest "
+                                         f"centreline deviation from Ghia < {tgt}",
+                            "value": v, "passed": v < tgt, "resolution": r["resolution"],
+                            "n_particles": r["n_particles"]})
+    with open(os.path.join(HERE, "summary.json"), "w") as fh:
+        json.dump({"metrics": metrics, "machine": machine_info()}, fh, indent=1)
+    plot(rows)
+
+
+def plot(rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    res_list = sorted({int(r["re"]) for r in rows})
+    fig, axes = plt.subplots(2, len(res_list), figsize=(4.5 * len(res_list), 8), squeeze=False)
+    for c, re in enumerate(res_list):
+        au, av = axes[0, c], axes[1, c]
+        au.plot(reference_data.GHIA_U[re], reference_data.GHIA_Y, "ks", mfc="none", label="Ghia 1982")
+        av.plot(reference_data.GHIA_X, reference_data.GHIA_V[re], "ks", mfc="none", label="Ghia 1982")
+        for r in sorted([r for r in rows if int(r["re"]) == re], key=lambda r: r["resolution"]):
+            lab = f"{r['scheme']} n={r['resolution']}" + (" (failed)" if r["error"] else "")
+            au.plot(r["u_centreline"], reference_data.GHIA_Y, "-", label=lab)
+            av.plot(reference_data.GHIA_X, r["v_centreline"], "-", label=lab)
+        au.set_xlabel("u(0.5, y)")
+        au.set_ylabel("y")
+        av.set_xlabel("x")
+        av.set_ylabel("v(x, 0.5)")
+        au.set_title(f"cavity Re = {re}")
+        for ax in (au, av):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, "cavity_centrelines.png"), dpi=110)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for r in rows:
+        hist = r["clearance_history"]
+        ax.plot(hist["t"], hist["wall_particle_dp"], label=f"{r['scheme']} Re {int(r['re'])} "
+                f"n {r['resolution']}")
+    ax.axhline(0.5, color="k", ls=":")
+    ax.set_xlabel("t (lid-travel times)")
+    ax.set_ylabel("min fluid-wall particle distance / dp")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, "cavity_clearance.png"), dpi=110)
+
+
+if __name__ == "__main__":
+    main()
