@@ -69,14 +69,31 @@ class Numerics:
     u^{n+1} = u* - dt grad p / rho, then r^{n+1} = r + dt/2 (u + u^{n+1}) + dr with the shift of
     eq (20) computed at r_h, bounded by ``shift_cap`` and with the velocity carried to the
     shifted position by a first-order Taylor step u += grad(u) dr (the corrected gradient, eq 13).
+    projection_passes: pressure solves per midpoint step (default 1). The PPE operator (pair
+    weights) is not the product of the discrete divergence and gradient (an approximate
+    projection), so one solve leaves a divergence of order dt h^2 that the next step's pressure
+    picks up; the pressure then relaxes over a number of steps, not of time units, which makes the
+    global time error first order (TGV, 32 across, t = 0.1: error ratio 2.0-2.1 per halving of dt,
+    6x below the paper scheme's). Each further pass solves for the remaining end divergence and
+    adds the correction (defect correction); 3 passes gave ratios 3.9 and 3.5 there, 5 passes
+    4.5 and 4.5 at 24 across (second order; tests/test_core_schemes.py).
+    At the default CFL 1 pass is the more accurate on TGV at Re 100 (its first-order term offsets
+    part of the under-dissipation of the spatial error: peak +0.39 % against +0.64 % at 50 across)
+    and the cheaper, hence the default (experiments/taylor_green).
     shift_cap: the bound |dr| <= shift_cap r_av of the midpoint scheme
     (operators.shifting_displacement; 0 leaves eq (20) unbounded; unused by 'paper').
     wall_pressure: 'zero_gradient' (default, the paper) drops wall pairs from eq (24) and from the
     pressure gradient (dp/dn = 0 at walls). 'extrapolated' (beyond the paper, after Adami et al.
-    2012) makes the wall particles PPE unknowns with the same symmetric pair weights, their rows
-    extrapolating the neighbours' pressure with the hydrostatic increment of body force and
-    buoyancy (ppe.wall_pressure_rhs; walls move at constant velocity, so their acceleration is
-    0), and keeps wall pairs in the pressure gradient: the pressure then pushes fluid off walls.
+    2012) makes the wall particles PPE unknowns with the same symmetric pair weights and keeps
+    wall pairs in the pressure gradient; each wall row (ppe.wall_pressure_rhs) holds the Neumann
+    condition dp/dn = rho u* . n / dt (the pressure that stops the predicted normal velocity at
+    the wall; box walls move tangentially at constant speed, so they have no normal velocity
+    and no acceleration) and the hydrostatic increment of body force and buoyancy along the wall.
+    The divergence source keeps the mirrored no-slip wall velocity of jsph.walls: continuing the
+    flow velocity into the wall instead kept a box at rest under a normal body force (2.9e-5
+    against 0.016 after 10 steps) but let the Re 1000 cavity at 20 across lose particles at
+    t = 1.0 (paper) and 1.9 (midpoint). Known limit: a fluid at rest under a body force normal to
+    a wall gets spurious velocities of about 0.016 in 10 steps (16 across; zero-gradient: 0.011).
     skin: neighbour-list skin in dp.
     """
 
@@ -102,6 +119,7 @@ class Numerics:
     visc_maxiter: int = 500
     visc_precond: str = "none"
     time_scheme: str = "paper"
+    projection_passes: int = 1
     shift_cap: float = 0.05
     wall_pressure: str = "zero_gradient"
     skin: float = 0.6
@@ -128,6 +146,7 @@ class Numerics:
         check_choice("wall_pressure", self.wall_pressure, ("zero_gradient", "extrapolated"))
         check_choice("time_scheme", self.time_scheme, ("paper", "midpoint"))
         check_range("shift_cap", self.shift_cap, 0.0, 1.0)
+        check_range("projection_passes", self.projection_passes, 1, 10)
         if self.time_scheme == "midpoint" and self.viscous_time != "explicit":
             raise ValueError("time_scheme = 'midpoint' takes viscous_time = 'explicit' (its two-stage"
                              f" viscous predictor); got viscous_time = {self.viscous_time!r}")

@@ -124,3 +124,19 @@ def inside_ellipse(points, center, a, b, angle):
     x = c * d[:, 0] + s * d[:, 1]
     y = -s * d[:, 0] + c * d[:, 1]
     return (x / a) ** 2 + (y / b) ** 2 < 1.0
+
+
+def box_wall_normals(positions, kind, box, periodic):
+    """Unit normal into the box of each wall particle (from the particle to its nearest point of
+    the box; corner blocks get the diagonal), 0 for the other particles. numpy (N, 2)."""
+    from jsph.phases import WALL
+
+    r = np.asarray(positions, float)
+    box = np.asarray(box, float)
+    per = np.asarray(periodic, bool)
+    lo = np.where(per, -np.inf, 0.0)
+    hi = np.where(per, np.inf, box)
+    d = np.clip(r, lo, hi) - r
+    nrm = np.linalg.norm(d, axis=1, keepdims=True)
+    out = np.where(nrm > 0, d / np.where(nrm > 0, nrm, 1.0), 0.0)
+    return np.where((np.asarray(kind) == WALL)[:, None], out, 0.0)

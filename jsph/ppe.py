@@ -75,16 +75,26 @@ def ppe_rhs(div_u, dt, psi, a, active, wall_b=None, unknowns=None):
     return jnp.where(active, b - mean, b)
 
 
-def wall_pressure_rhs(pairs: Pairs, weights, acc, n: int):
+def wall_pressure_rhs(pairs: Pairs, weights, rho, acc, u_rel, normal, dt, n: int):
     """Wall rows of the extrapolated wall pressure (beyond the paper; after Adami et al. 2012).
 
-    Wall particle i gets sum_j w_ij (p_i - p_j) = sum_j w_ij rho_j (f_j - a_wall) . x_ij over its
-    fluid and solid neighbours j, with the same symmetric weights w_ij as eq (24): the wall pressure
-    is the weighted mean of its neighbours' pressures plus the hydrostatic increment of the
-    acceleration rho_j (f_j - a_wall) over x_ij = x_i - x_j. ``acc`` (N, 2) is that
-    rho_j (f_j - a_wall) per particle. Returns (N,) (only the wall rows are used).
+    Wall particle i (unit normal n_i into the flow) gets, with the same symmetric weights w_ij as
+    eq (24), over its fluid and solid neighbours j and x_ij = x_i - x_j:
+        sum_j w_ij (p_i - p_j) = sum_j w_ij [rho_j (u_rel,j . n_i) (x_ij . n_i) / dt
+                                             + acc_j . (x_ij - (x_ij . n_i) n_i)].
+    The normal part is the Neumann condition dp/dn = rho (u* - U_wall) . n / dt that makes the
+    corrected velocity u* - dt grad p / rho meet the wall's normal velocity (``u_rel`` = u* - U_wall
+    per particle j); the tangential part carries the hydrostatic increment ``acc`` =
+    rho (f + (1 - 1/rho) g) along the wall. A fluid at rest under a body force has u* = dt f, so
+    both parts together give p_i - p_j = rho f . x_ij, the hydrostatic pressure. Returns (N,)
+    (only the wall rows are used).
     """
-    return pair_sum(pairs, weights * jnp.sum(acc[pairs.j] * pairs.x_ij, axis=-1), n)
+    nrm = normal[pairs.i]
+    xn = jnp.sum(pairs.x_ij * nrm, axis=-1)
+    un = jnp.sum(u_rel[pairs.j] * nrm, axis=-1)
+    x_t = pairs.x_ij - xn[:, None] * nrm
+    term = rho[pairs.j] * un * xn / dt + jnp.sum(acc[pairs.j] * x_t, axis=-1)
+    return pair_sum(pairs, weights * term, n)
 
 
 class PPEMatrix(eqx.Module):

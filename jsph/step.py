@@ -16,6 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.scipy.sparse.linalg import bicgstab
 
+from jsph import geometry as geometry_mod
 from jsph import operators, phases, ppe, rigid, walls
 from jsph.case import Case, Params
 from jsph.config import Numerics
@@ -260,17 +261,25 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return u + x, res
 
     wall_unknowns = numerics.wall_pressure == "extrapolated"
+    wall_normal = jnp.asarray(geometry_mod.box_wall_normals(case.positions, case.kind, box,
+                                                            periodic))
 
-    def project(pairs, psi, a, a_inv, rho_w, div, dt, p_prev, params: Params):
+    def project(pairs, psi, a, a_inv, rho_w, div, dt, p_prev, params: Params, u_pred,
+                hydrostatic=True):
         """Eq (24)-(25) pressure of one step: solve the PPE with source ``div`` (the divergence to
         remove) and weights from ``rho_w``; return (p, grad p, relative residual, CG iterations,
         overflow). Walls per ``numerics.wall_pressure``: 'zero_gradient' drops wall pairs,
-        'extrapolated' makes the wall particles unknowns (ppe.wall_pressure_rhs)."""
+        'extrapolated' makes the wall particles unknowns (ppe.wall_pressure_rhs with the
+        predicted velocity ``u_pred``; with ``hydrostatic`` False their rows get no body-force
+        increment, for a pressure correction)."""
         w = ppe.ppe_weights(pairs, psi, rho_w, active, wall_unknowns=wall_unknowns)
         if wall_unknowns:
             unknowns = active | (pair_sum(pairs, w, n) > 0)
             acc = hydrostatic_acceleration(rho_w, params.body_force, params.gravity)
-            wall_b = ppe.wall_pressure_rhs(pairs, w, acc, n)
+            if not hydrostatic:
+                acc = jnp.zeros_like(acc)
+            # box walls move tangentially: (u* - U_wall) . n = u* . n
+            wall_b = ppe.wall_pressure_rhs(pairs, w, rho_w, acc, u_pred, wall_normal, dt, n)
             b = ppe.ppe_rhs(div, dt, psi, a, active, wall_b=wall_b, unknowns=unknowns)
             grad_weight = None
         else:
@@ -438,7 +447,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         rho_plus = rho * (1.0 - dt * div_plus)
         # --- eq (24): pressure Poisson equation (walls per numerics.wall_pressure), warm start
         p, grad_p, res, cg_its, a_over = project(pairs, psi, a, a_inv, rho_plus, div_plus, dt,
-                                                 state.p, params)
+                                                 state.p, params, u_plus)
         overflow = overflow | a_over
         # --- eq (25): corrector
         u_new = jnp.where(active[:, None], u_plus - dt * grad_p / rho_plus[:, None], wall_u)
@@ -536,10 +545,17 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         # --- eq (24) with the divergence of the end configuration
         div_star = end_divergence(operators.velocity_gradient(pairs, u_star, psi, a_inv), dt)
         p, grad_p, res, cg_its, a_over = project(pairs, psi, a, a_inv, rho, div_star, dt,
-                                                 state.p, params)
+                                                 state.p, params, u_star)
         overflow = overflow | a_over
         # --- eq (25): corrector
         u_new = jnp.where(active[:, None], u_star - dt * grad_p / rho[:, None], wall_u)
+        for _ in range(numerics.projection_passes - 1):  # defect correction of the projection
+            u_w = walls.wall_velocity(pairs, u_new, kind, wall_u)
+            resid = end_divergence(operators.velocity_gradient(pairs, u_w, psi, a_inv), dt)
+            q, grad_q, res, _, _ = project(pairs, psi, a, a_inv, rho, resid, dt,
+                                           jnp.zeros_like(p), params, u_new, hydrostatic=False)
+            p = p + q
+            u_new = jnp.where(active[:, None], u_new - dt * grad_q / rho[:, None], wall_u)
         # --- eqs (9)-(11): rigidity at the midpoint configuration
         if nb:
             u_new, bu_new, bo_new = rigid.apply_rigidity(r_h, u_new, psi, kind, body, nb, bx_h,
