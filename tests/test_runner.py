@@ -104,6 +104,28 @@ def test_divergence_stops_and_keeps_output(tmp_path):
     assert np.all(np.isfinite(ck["state/u"]))
 
 
+def test_cli_run_that_diverges_exits_3_and_keeps_its_frames(tmp_path):
+    """`jsph run` on a Poiseuille channel with gamma = 1 and no force limit (the explicit viscous
+    step is unstable there): exit status 3, the message names the checkpoint's own time (t = 0:
+    checkpoint_every is never reached), and the frames written before the failure are intact."""
+    out, log = tmp_path / "run", tmp_path / "log.txt"
+    sets = ["--set", "resolution=10", "--set", "gamma=1.0", "--set", "force_dt=false",
+            "--set", "t_end=2", "--set", "steps_per_chunk=2", "--set", "checkpoint_every=1000",
+            "--set", "frame_every=1"]
+    p = _cli(["run", "poiseuille", "--out", str(out), "--quiet", *sets], log)
+    assert p.wait(timeout=600) == 3, log.read_text()
+    text = log.read_text()
+    assert "run diverged at step" in text and "checkpoint.npz (t = 0)" in text, text
+    with h5py.File(out / "output.h5", "r") as f:
+        times = f["frames/time"][()]
+        assert len(times) >= 3 and np.all(np.diff(times) > 0)
+        assert np.all(np.isfinite(f["frames/position"][()]))
+        assert np.all(np.isfinite(f["frames/velocity"][()]))
+    assert f"frames up to t = {times[-1]:.6g}" in text, text
+    ck = io.load_checkpoint(out / "checkpoint.npz")
+    assert float(ck["state/t"]) == 0.0
+
+
 def test_escape_is_reported(tmp_path):
     case = poiseuille(resolution=10, t_end=0.05)
     # push every particle through the walls with a huge cross-stream force
