@@ -23,6 +23,8 @@ SMALL = {
     "suspension": ["n_bodies=4", "columns=2", "resolution=6"],
     "poiseuille": ["resolution=10"],
     "couette": ["resolution=10"],
+    "taylor_green": ["resolution=16", "time_scheme=midpoint"],
+    "cavity": ["resolution=16", "time_scheme=midpoint", "wall_pressure=extrapolated"],
 }
 
 
