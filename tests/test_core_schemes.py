@@ -108,21 +108,21 @@ def test_shift_cap_bounds_the_displacement():
 
 
 def test_cavity_at_re_1000_keeps_fluid_off_the_walls():
-    """Lid-driven cavity, Re = 1000, 20 across, midpoint + extrapolated walls, 4 lid-travel times
-    (a few hundred steps). No particle leaves, and no fluid particle comes within 0.5 dp of a wall
+    """Lid-driven cavity, Re = 1000, 20 across, midpoint + extrapolated walls, 2 lid-travel times
+    (about 150 steps; the escapes of the variants that failed came at t = 1.0 and 1.9). No particle leaves, and no fluid particle comes within 0.5 dp of a wall
     particle at any checked chunk (they start 1 dp apart; the paper's zero-gradient walls let
     fluid reach 0.11 dp of the wall surface at Re 100, issue 14). The 20-lid-time figures at 50 and
     100 across are in experiments/cavity."""
     num = Numerics(time_scheme="midpoint", wall_pressure="extrapolated")
-    case = cavity(re=1000.0, resolution=20, t_end=4.0, numerics=num)
+    case = cavity(re=1000.0, resolution=20, t_end=2.0, numerics=num)
     st = make_stepper(case, num)
     s = st.init(case.params)
     nb = st.allocate(s, 4)
     adv = make_advance(st, 25)
     fl, wl = case.kind == FLUID, case.kind == WALL
     worst = np.inf
-    while float(s.t) < 4.0:
-        (s, nb), d = adv(s, nb, case.params, 4.0)
+    while float(s.t) < 2.0:
+        (s, nb), d = adv(s, nb, case.params, 2.0)
         assert not bool(np.any(d.overflow))
         assert bool(np.all(d.finite)) and int(np.max(d.n_escaped)) == 0
         r = np.asarray(s.r)
