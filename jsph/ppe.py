@@ -86,8 +86,9 @@ def wall_pressure_rhs(pairs: Pairs, weights, rho, acc, u_rel, normal, dt, n: int
     corrected velocity u* - dt grad p / rho meet the wall's normal velocity (``u_rel`` = u* - U_wall
     per particle j); the tangential part carries the hydrostatic increment ``acc`` =
     rho (f + (1 - 1/rho) g) along the wall. A fluid at rest under a body force has u* = dt f, so
-    both parts together give p_i - p_j = rho f . x_ij, the hydrostatic pressure. Returns (N,)
-    (only the wall rows are used).
+    both parts together give p_i - p_j = rho f . x_ij, the hydrostatic pressure, on these rows
+    (the mirrored wall velocity in the divergence source still disturbs that rest state in a
+    full step: see ``Numerics.wall_pressure``). Returns (N,) (only the wall rows are used).
     """
     nrm = normal[pairs.i]
     xn = jnp.sum(pairs.x_ij * nrm, axis=-1)
