@@ -12,6 +12,10 @@ import difflib
 import math
 
 
+# particles from which cg_precond="auto" uses the multigrid preconditioner (see Numerics)
+MULTIGRID_MIN_PARTICLES = 12000
+
+
 @dataclasses.dataclass(frozen=True)
 class Numerics:
     """Numerical settings (static: they fix shapes, loop lengths and branches).
@@ -33,7 +37,16 @@ class Numerics:
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
     above 100 cg_tol, or an implicit viscous solve above 100 visc_tol (the iteration limit was
     reached before convergence).
-    cg_precond: 'jacobi' (default; diag(A) of eq 24) or 'none'. cg_warm_start: start CG from the
+    cg_precond: 'multigrid' (one aggregation-multigrid cycle per CG iteration, jsph.multigrid:
+    particles aggregated by cells of 2 dp, coarse operators summed from the pair weights,
+    damped-Jacobi smoothing, the coarsest level solved exactly; in SDD 8-12 iterations per step
+    from 8.5k to 26k particles where Jacobi needs 138-283, benchmarks/bench_multigrid.py),
+    'jacobi' (diag(A) of eq 24), 'none', or 'auto' (default): multigrid from
+    MULTIGRID_MIN_PARTICLES particles up, Jacobi below, where building the hierarchy and the
+    cycles cost as much as the iterations they save (SDD, float64, idle 2-core CPU: step 0.611 s
+    against 0.585 s with Jacobi at 8.5k particles, 0.848 s against 1.111 s at 14.4k, 1.60 s
+    against 3.00 s at 26k). mg_cycles: coarse cycles per level, 2 (default, W-cycle) or 1
+    (V-cycle: about twice the iterations, 23 against 12 from zero at 26k). cg_warm_start: start CG from the
     previous step's pressure (default) instead of zero (benchmarks/bench_ppe.py measures both).
     viscous_form: the viscous term of eq (21). 'hybrid' (default): the central pair form of eq (14)
     (operators.vector_laplacian_central) for every particle that is solid or has a solid neighbour,
@@ -109,7 +122,8 @@ class Numerics:
     cg_maxiter: int = 1000
     count_cg: bool = False
     cg_fail: bool = False
-    cg_precond: str = "jacobi"
+    cg_precond: str = "auto"
+    mg_cycles: int = 2
     cg_warm_start: bool = True
     viscous_form: str = "hybrid"
     rigid_pairs: str = "exclude"
@@ -125,6 +139,12 @@ class Numerics:
     skin: float = 0.6
     capacity_multiplier: float = 1.3
 
+    def preconditioner(self, n_particles: int) -> str:
+        """The CG preconditioner used for a case of ``n_particles`` ('auto' resolved)."""
+        if self.cg_precond == "auto":
+            return "multigrid" if n_particles >= MULTIGRID_MIN_PARTICLES else "jacobi"
+        return self.cg_precond
+
     def __post_init__(self):
         check_range("h_factor", self.h_factor, 1.0, 1.5)
         check_range("gamma", self.gamma, 0.0, 1.0, low_open=True)
@@ -132,7 +152,12 @@ class Numerics:
         check_choice("interpolation", self.interpolation, ("whm", "wam"))
         check_choice("density", self.density, ("interpolated", "phase"))
         check_choice("viscous_dt", self.viscous_dt, ("all", "fluid"))
-        check_choice("cg_precond", self.cg_precond, ("jacobi", "none"))
+        check_choice("cg_precond", self.cg_precond, ("auto", "multigrid", "jacobi", "none"))
+        for name in ("mg_cycles", "projection_passes", "cg_maxiter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{name} must be an integer, got {value!r}")
+        check_range("mg_cycles", self.mg_cycles, 1, 3)
         check_choice("viscous_form", self.viscous_form, ("hybrid", "central", "component"))
         check_choice("rigid_pairs", self.rigid_pairs, ("exclude", "include"))
         check_range("dt_max", self.dt_max, 0.0, math.inf, low_open=True)

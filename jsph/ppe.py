@@ -1,11 +1,12 @@
-"""Pressure Poisson equation (eq 24), matrix-free and symmetric, solved with CG.
+"""Pressure Poisson equation (eq 24) on stored pair weights, symmetric, solved with CG.
 
 Contract: ``ppe_weights`` computes the pair coefficients once per step; ``ppe_apply`` is the
 symmetric positive semi-definite operator (a weighted graph Laplacian on the non-wall particles,
 identity on wall rows) in pair form; ``assemble_ppe`` packs the same operator once per step into a
 row-major (ELL) layout, :class:`PPEMatrix`, whose product is a gather and a row sum with no scatter;
-``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` (implicitly differentiated) on it with a
-Jacobi preconditioner and a warm start, and reports the true residual.
+``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` (implicitly differentiated) on it with an
+aggregation-multigrid (:mod:`jsph.multigrid`) or Jacobi preconditioner and a warm start, and
+reports the true residual.
 
 Why the row layout: on CPU the pair form's ``segment_sum`` is a scatter-add that XLA runs serially;
 the row layout's gather-and-reduce of the same operator ran 3.0x faster at 60k particles and
@@ -24,7 +25,7 @@ import jax
 import jax.numpy as jnp
 from jax.scipy.sparse.linalg import cg
 
-from jsph import operators
+from jsph import multigrid, operators
 from jsph.pairs import Pairs, pair_sum
 
 
@@ -171,10 +172,32 @@ def ppe_matvec(A: PPEMatrix, p):
     return jnp.where(A.active, lap, p)
 
 
-def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
-    """Solve A p = b with CG from ``p0``, Jacobi-preconditioned unless ``jacobi`` is False;
-    returns (p, relative residual).
+def jacobi_preconditioner(A: PPEMatrix):
+    """M = diag(A)^-1 (the diagonal of eq 24)."""
+    diag = jax.lax.stop_gradient(A.diag)
+    return lambda x: x / diag
 
+
+def multigrid_preconditioner(A: PPEMatrix, grid: multigrid.CellGrid, positions):
+    """One aggregation-multigrid cycle (:mod:`jsph.multigrid`) on A, the particles aggregated by
+    the cells of ``positions`` (the positions the pair weights were computed at). The hierarchy
+    is built once here (once per solve); the preconditioner carries no derivatives (the solve is
+    implicitly differentiated through A alone)."""
+    A0 = jax.lax.stop_gradient(A)
+    hier = multigrid.build_hierarchy(grid, jax.lax.stop_gradient(positions), A0.nbr, A0.w,
+                                     A0.active)
+
+    def precond(x):
+        return multigrid.vcycle(grid, hier, lambda v: ppe_matvec(A0, v), A0.diag, A0.active, x)
+
+    return precond
+
+
+def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=None):
+    """Solve A p = b with CG from ``p0``; returns (p, relative residual).
+
+    Preconditioner: ``M`` (a linear, symmetric positive semi-definite map, for example
+    :func:`multigrid_preconditioner`) if given, else Jacobi unless ``jacobi`` is False.
     The pressure is returned with zero mean over the active particles (the level is arbitrary).
     """
     active = A.active
@@ -182,12 +205,10 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
     def matvec(x):
         return ppe_matvec(A, x)
 
-    def precond(x):
-        return x / A.diag
-
+    if M is None and jacobi:
+        M = jacobi_preconditioner(A)
     p0 = jnp.where(active, p0, 0.0)
-    p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter,
-              M=precond if jacobi else None)
+    p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter, M=M)
     nact = jnp.maximum(jnp.sum(active), 1)
     p = jnp.where(active, p - jnp.sum(jnp.where(active, p, 0.0)) / nact, 0.0)
     res = jax.lax.stop_gradient(b - matvec(p))
@@ -196,20 +217,23 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
     return p, rel
 
 
-def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
+def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=None):
     """Iterations the preconditioned CG of :func:`solve_pressure` takes (diagnostics, benchmarks).
 
     ``jax.scipy.sparse.linalg.cg`` does not report its iteration count; this replica of its
-    algorithm (same stopping rule |r| <= tol |b|) counts them. Not used in the time step.
+    algorithm (same stopping rule |r| <= tol |b|, same preconditioner choice) counts them. Not
+    used in the time step.
     """
-    diag = A.diag if jacobi else jnp.ones_like(b)
+    if M is None:
+        diag = A.diag if jacobi else jnp.ones_like(b)
+        M = lambda r: r / diag  # noqa: E731
 
     def matvec(x):
         return ppe_matvec(A, x)
 
     x = jnp.where(A.active, p0, 0.0)
     r = b - matvec(x)
-    z = r / diag
+    z = M(r)
     d = z
     rz = jnp.vdot(r, z)
     atol2 = (tol * jnp.linalg.norm(b)) ** 2
@@ -224,7 +248,7 @@ def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True):
         alpha = rz / jnp.vdot(d, ad)
         x = x + alpha * d
         r = r - alpha * ad
-        z = r / diag
+        z = M(r)
         rz_new = jnp.vdot(r, z)
         d = z + (rz_new / rz) * d
         return x, r, d, rz_new, k + 1

@@ -17,7 +17,7 @@ import numpy as np
 from jax.scipy.sparse.linalg import bicgstab
 
 from jsph import geometry as geometry_mod
-from jsph import operators, phases, ppe, rigid, walls
+from jsph import multigrid, operators, phases, ppe, rigid, walls
 from jsph.case import Case, Params
 from jsph.config import Numerics
 from jsph.pairs import (
@@ -264,7 +264,23 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     wall_normal = jnp.asarray(geometry_mod.box_wall_normals(case.positions, case.kind, box,
                                                             periodic))
 
-    def project(pairs, psi, a, a_inv, rho_w, div, dt, p_prev, params: Params, u_pred,
+    precond = numerics.preconditioner(n)
+    if precond == "multigrid":
+        lo_w = case.positions.min(axis=0) - dp  # walled directions: the particles' extent
+        hi_w = case.positions.max(axis=0) + dp
+        mg_grid = multigrid.make_cell_grid(np.where(periodic, 0.0, lo_w),
+                                           np.where(periodic, box, hi_w), periodic, dp, support,
+                                           cycles=numerics.mg_cycles)
+
+    def preconditioner(A, positions):
+        """The CG preconditioner of ``numerics.cg_precond`` for the PPE matrix A (eq 24)."""
+        if precond == "multigrid":
+            return ppe.multigrid_preconditioner(A, mg_grid, positions)
+        if precond == "jacobi":
+            return ppe.jacobi_preconditioner(A)
+        return None
+
+    def project(pairs, positions, psi, a, a_inv, rho_w, div, dt, p_prev, params: Params, u_pred,
                 hydrostatic=True):
         """Eq (24)-(25) pressure of one step: solve the PPE with source ``div`` (the divergence to
         remove) and weights from ``rho_w``; return (p, grad p, relative residual, CG iterations,
@@ -287,16 +303,16 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             b = ppe.ppe_rhs(div, dt, psi, a, active)
             grad_weight = active[pairs.j]
         p_start = p_prev if numerics.cg_warm_start else jnp.zeros_like(p_prev)
-        jacobi = numerics.cg_precond == "jacobi"
         A = ppe.assemble_ppe(pairs, w, unknowns)
+        M = preconditioner(A, positions)
         p, res = ppe.solve_pressure(
-            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=jacobi
+            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=False, M=M
         )
         if numerics.count_cg:
             cg_its = ppe.count_cg_iterations(
                 jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
                 jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
-                jacobi=jacobi)
+                jacobi=False, M=M)
         else:
             cg_its = jnp.asarray(-1)
         grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)
@@ -446,8 +462,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         div_plus = operators.divergence(pairs, u_plus, psi, a_inv)
         rho_plus = rho * (1.0 - dt * div_plus)
         # --- eq (24): pressure Poisson equation (walls per numerics.wall_pressure), warm start
-        p, grad_p, res, cg_its, a_over = project(pairs, psi, a, a_inv, rho_plus, div_plus, dt,
-                                                 state.p, params, u_plus)
+        p, grad_p, res, cg_its, a_over = project(pairs, r_plus, psi, a, a_inv, rho_plus,
+                                                 div_plus, dt, state.p, params, u_plus)
         overflow = overflow | a_over
         # --- eq (25): corrector
         u_new = jnp.where(active[:, None], u_plus - dt * grad_p / rho_plus[:, None], wall_u)
@@ -544,7 +560,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         u_star = walls.wall_velocity(pairs, u_star, kind, wall_u)
         # --- eq (24) with the divergence of the end configuration
         div_star = end_divergence(operators.velocity_gradient(pairs, u_star, psi, a_inv), dt)
-        p, grad_p, res, cg_its, a_over = project(pairs, psi, a, a_inv, rho, div_star, dt,
+        p, grad_p, res, cg_its, a_over = project(pairs, r_h, psi, a, a_inv, rho, div_star, dt,
                                                  state.p, params, u_star)
         overflow = overflow | a_over
         # --- eq (25): corrector
@@ -552,7 +568,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         for _ in range(numerics.projection_passes - 1):  # defect correction of the projection
             u_w = walls.wall_velocity(pairs, u_new, kind, wall_u)
             resid = end_divergence(operators.velocity_gradient(pairs, u_w, psi, a_inv), dt)
-            q, grad_q, res, _, _ = project(pairs, psi, a, a_inv, rho, resid, dt,
+            q, grad_q, res, _, _ = project(pairs, r_h, psi, a, a_inv, rho, resid, dt,
                                            jnp.zeros_like(p), params, u_new, hydrostatic=False)
             p = p + q
             u_new = jnp.where(active[:, None], u_new - dt * grad_q / rho[:, None], wall_u)

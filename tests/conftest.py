@@ -1,5 +1,25 @@
-"""Accuracy tests run in float64."""
+"""Accuracy tests run in float64.
 
-import jax
+Compiled programs are shared between the tests, the pytest-xdist workers and the subprocesses the
+CLI and notebook tests start, through JAX's persistent compilation cache in `.jax_cache_tests/`
+(keyed by the program text, the jax version and the backend, so a stale entry is never reused for
+a different program). Set JAX_COMPILATION_CACHE_DIR to put it elsewhere. XLA's expensive LLVM
+passes are off in the tests: they buy run-time speed, and the tests check results, not speed."""
+
+import os
+import pathlib
+
+os.environ.setdefault("JAX_COMPILATION_CACHE_DIR",
+                      str(pathlib.Path(__file__).resolve().parent.parent / ".jax_cache_tests"))
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
+
+# the expensive LLVM passes cost compile time, which dominates these small cases (measured on a
+# 1.2k-particle gradient test: 58 s instead of 75 s of compilation, run time not longer)
+if "--xla_llvm_disable_expensive_passes" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
+                               + " --xla_llvm_disable_expensive_passes=true").strip()
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)

@@ -5,8 +5,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jsph.calibrate import (calibrate_repulsion, fit_scalar, fit_scalar_gauss_newton, min_gap_fn,
-                            set_param, trajectory_fn)
+from jsph.calibrate import (
+    calibrate_repulsion,
+    fit_scalar_gauss_newton,
+    min_gap_fn,
+    set_param,
+    trajectory_fn,
+)
 from jsph.cases.box import build_box
 from jsph.config import Numerics
 from jsph.step import make_rollout, make_stepper
@@ -14,24 +19,27 @@ from jsph.step import make_rollout, make_stepper
 WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
 
 
-def _settling(n_steps, bodies, repulsion=0.0):
+def _settling(n_steps, bodies, repulsion=0.0, numerics=None):
     case = build_box("grad", 4.0, 5.0, 1 / 6, 39.1, WALLS, gravity=(0.0, -1.0), bodies=bodies,
                      repulsion=repulsion)
-    return case, trajectory_fn(case, Numerics(), n_steps)
+    return case, trajectory_fn(case, numerics or Numerics(), n_steps)
 
 
 def _check(loss, x0, eps):
-    g = jax.jit(jax.grad(loss))
-    f = jax.jit(loss)
-    gv = float(g(x0))
-    fd = float((f(x0 + eps) - f(x0 - eps)) / (2 * eps))
+    """Reverse mode, central differences and forward mode of ``loss`` at ``x0``. The primal values
+    for the differences come from the compiled value_and_grad program (one compile less)."""
+    vg = jax.jit(jax.value_and_grad(loss))
+    gv = float(vg(x0)[1])
+    fd = float((vg(x0 + eps)[0] - vg(x0 - eps)[0]) / (2 * eps))
     jv = float(jax.jit(lambda x: jax.jvp(loss, (x,), (jnp.ones_like(x),))[1])(x0))
     return gv, fd, jv
 
 
 def test_gradient_wrt_viscosity_ratio_matches_finite_differences():
+    """Through 20 steps whose PPE is preconditioned by the aggregation multigrid (forced on this
+    1.2k-particle case, where 'auto' would pick Jacobi; the other gradient tests use Jacobi)."""
     disc = ({"shape": "disc", "center": (2.0, 3.0), "radius": 0.5, "V": 10.0, "D": 1.5},)
-    case, (_, nbrs, f) = _settling(20, disc)
+    case, (_, nbrs, f) = _settling(20, disc, numerics=Numerics(cg_precond="multigrid"))
 
     def loss(v):
         (s, _), _ = f(set_param(case.params, "viscosity_ratio", v), nbrs)
@@ -61,7 +69,9 @@ def test_gradient_wrt_repulsion_matches_finite_differences():
 
 
 def test_twin_experiment_recovers_viscosity_ratio():
-    """Synthetic data at V = 3; start from V = 1.5; recover V within 2 %."""
+    """Synthetic data at V = 3; start from V = 1.5; Gauss-Newton on the residual (forward-mode
+    Jacobian) recovers V. The optax fit (fit_scalar) of this same twin problem is checked by
+    notebooks/02_calibrate_V.ipynb in tests/test_notebooks.py (V within 2 %)."""
     disc = ({"shape": "disc", "center": (1.5, 2.0), "radius": 0.5, "V": 3.0, "D": 1.5},)
     case = build_box("twin", 3.0, 3.5, 1 / 6, 39.1, WALLS, gravity=(0.0, -1.0), bodies=disc)
     _, nbrs, f = trajectory_fn(case, Numerics(), 6)
@@ -71,16 +81,12 @@ def test_twin_experiment_recovers_viscosity_ratio():
         return d.body_u[:, 0, :]
 
     target = jax.jit(traj)(jnp.asarray(3.0))
-    loss = lambda v: 1e4 * jnp.mean((traj(v) - target) ** 2)  # noqa: E731
-    v, hist = fit_scalar(loss, 1.5, steps=50, rtol=1e-5)
-    assert len(hist) <= 50
-    assert abs(v - 3.0) / 3.0 < 0.02, (v, hist[-3:])
-    assert np.isfinite(hist[-1]["loss"])
-    # Gauss-Newton on the residual itself (forward-mode Jacobian) lands on the same V; the model
-    # fits exactly, so it converges quadratically: 1e-4 relative is far above its end point
+    # the model fits exactly, so Gauss-Newton converges quadratically: 1e-4 relative is far
+    # above its end point
     v_gn, hist_gn = fit_scalar_gauss_newton(lambda v: traj(v) - target, 1.5, steps=20)
     assert abs(v_gn - 3.0) / 3.0 < 1e-4, (v_gn, hist_gn)
     assert len(hist_gn) <= 10, hist_gn
+    assert np.isfinite(hist_gn[-1]["loss"])
 
 
 def _approaching_pair():
@@ -135,8 +141,12 @@ def test_gradient_wrt_initial_position_and_density_ratio_matches_finite_differen
         return 10.0 * s.body_x[0, 0] + s.body_u[0, 1]
 
     theta0 = jnp.asarray([0.0, 1.5])
-    g = np.asarray(jax.jit(jax.grad(loss))(theta0))
-    f = jax.jit(loss)
+    vg = jax.jit(jax.value_and_grad(loss))  # primal values from the same program
+    g = np.asarray(vg(theta0)[1])
+
+    def f(theta):
+        return vg(theta)[0]
+
     # x: 1e-4 = 6e-4 dp, far inside the skin, so the neighbour list stays valid; D: 1e-3
     for k, eps in enumerate((1e-4, 1e-3)):
         e = jnp.zeros(2).at[k].set(eps)

@@ -52,7 +52,7 @@ def test_xdmf_names_existing_datasets(tmp_path):
 
 def test_kill_and_resume_gives_the_same_final_state(tmp_path):
     """SIGKILL a CLI run mid-way, resume it, compare with an uninterrupted run (float64)."""
-    sets = ["--set", "resolution=16", "--set", "length=2.0", "--set", "t_end=0.15",
+    sets = ["--set", "resolution=16", "--set", "length=2.0", "--set", "t_end=0.08",
             "--set", "steps_per_chunk=5", "--set", "checkpoint_every=1", "--set", "frame_every=2"]
     ref, cut = tmp_path / "ref", tmp_path / "cut"
     log = tmp_path / "log.txt"

@@ -1,0 +1,138 @@
+"""Aggregation multigrid preconditioner (jsph.multigrid): the coarse operators are exactly the
+Galerkin products P^T A P of the pair weights, the cycle is symmetric positive semi-definite, CG
+converges in a few iterations on walled and periodic systems with and without a body (float64).
+The gradient through multigrid-preconditioned steps is checked against finite differences in
+tests/test_gradients.py (test_gradient_wrt_viscosity_ratio_matches_finite_differences)."""
+
+import functools
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jsph import multigrid, operators, ppe
+from jsph.cases.box import build_box
+from jsph.config import Numerics
+from jsph.phases import WALL
+from jsph.step import make_stepper
+
+WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
+PERIODIC = {s: "periodic" for s in ("left", "right", "bottom", "top")}
+
+
+@functools.lru_cache(maxsize=None)
+def _system(which):
+    """One PPE system (eq 24) at jittered positions: a walled box with a heavy disc (zero-gradient
+    walls) or a periodic box; its rows, positions, a consistent right-hand side, the grid."""
+    if which == "disc":
+        bodies = ({"shape": "disc", "center": (2.0, 2.5), "radius": 0.5, "V": 100.0, "D": 1.5},)
+        case = build_box("mg", 4.0, 5.0, 1 / 8, 40.0, WALLS, bodies=bodies)
+    else:
+        case = build_box("mgp", 3.0, 3.0, 1 / 12, 100.0, PERIODIC)
+    st = make_stepper(case, Numerics(cg_precond="jacobi"))
+    nbrs = st.allocate()
+    s0 = jax.jit(st.init)(case.params, nbrs)
+    rng = np.random.default_rng(3)
+    kind = np.asarray(case.kind)
+    r = np.asarray(s0.r).copy()
+    move = kind != WALL
+    r[move] += rng.uniform(-0.15, 0.15, (move.sum(), 2)) * case.dp
+    if which != "disc":
+        r = np.mod(r, case.box)
+    r = jnp.asarray(r)
+    nbrs = st.allocate(eqx.tree_at(lambda s: s.r, s0, r))
+    rho = jnp.asarray(1.0 + 0.3 * rng.random(case.n))
+    noise = jnp.asarray(0.3 * rng.standard_normal(case.n))
+
+    @jax.jit
+    def assemble(r, nbrs, rho, noise):
+        pairs = st.geometry(r, nbrs)
+        active = kind_j != WALL
+        psi = jnp.where(active, operators.number_density(pairs, case.n, st.h), 1.0 / case.dp**2)
+        a = operators.correction_tensor(pairs, psi)
+        A = ppe.assemble_ppe(pairs, ppe.ppe_weights(pairs, psi, rho, active), active)
+        x = r / jnp.asarray(case.box)
+        div = jnp.sin(2.0 * np.pi * x[:, 0]) * jnp.cos(2.0 * np.pi * x[:, 1]) + noise
+        return A, ppe.ppe_rhs(div, 0.01, psi, a, active)
+
+    kind_j = jnp.asarray(kind)
+    A, b = assemble(r, nbrs, rho, noise)
+    per = np.asarray(case.periodic)
+    lo = np.where(per, 0.0, case.positions.min(axis=0) - case.dp)
+    hi = np.where(per, case.box, case.positions.max(axis=0) + case.dp)
+    # a small coarsest level, so that even these few thousand particles get three or more levels
+    grid = multigrid.make_cell_grid(lo, hi, per, case.dp, 3 * st.h, coarsest=16)
+    return case, A, r, b, grid
+
+
+def _dense(nbr, w, diag):
+    """Dense diag - W of rows in (row, slot) layout (NumPy)."""
+    nbr, w, diag = np.asarray(nbr), np.asarray(w), np.asarray(diag)
+    out = np.diag(diag).astype(float)
+    np.add.at(out, (np.repeat(np.arange(nbr.shape[0]), nbr.shape[1]), nbr.reshape(-1)),
+              -w.reshape(-1))
+    return out
+
+
+@pytest.mark.parametrize("which", ["disc", "periodic"])
+def test_coarse_operators_are_galerkin_products_of_the_pair_weights(which):
+    """Level k + 1 equals P_k^T A_k P_k with the piecewise-constant aggregation P_k, built here as
+    a dense matrix (the stencil bookkeeping, periodic seams included, to roundoff)."""
+    case, A, r, b, grid = _system(which)
+    assert len(grid.levels) >= 3, grid.levels
+    hier = jax.jit(multigrid.build_hierarchy, static_argnums=0)(grid, r, A.nbr, A.w, A.active)
+    dense = _dense(A.nbr, A.w, A.diag)
+    act = np.asarray(A.active)
+    fine = dense[np.ix_(act, act)]
+    agg = np.asarray(hier.agg)[act]
+    prev_map = agg
+    prev_op = fine
+    for k, lev in enumerate(hier.levels):
+        nk = lev.diag.shape[0]
+        P = np.zeros((prev_op.shape[0], nk))
+        P[np.arange(prev_op.shape[0]), prev_map] = 1.0
+        galerkin = P.T @ prev_op @ P
+        own = _dense(lev.nbr, lev.w, lev.diag)
+        scale = np.max(np.abs(galerkin))
+        # 1e-12: sums of a few thousand weights in a different order
+        assert np.max(np.abs(own - galerkin)) <= 1e-12 * scale, (which, k)
+        prev_op, prev_map = own, np.asarray(lev.parent)
+
+
+@pytest.mark.parametrize("which", ["disc", "periodic"])
+def test_multigrid_cg_converges_in_few_iterations_to_the_jacobi_solution(which):
+    """The cycle is symmetric and positive on random vectors (CG needs both); CG with it reaches
+    1e-8 in at most 15 iterations (measured 9-12 for 2.5k-26k particles) where Jacobi needs more
+    than 3 times as many, and both land on the same pressure."""
+    case, A, r, b, grid = _system(which)
+    hier = jax.jit(multigrid.build_hierarchy, static_argnums=0)(grid, r, A.nbr, A.w, A.active)
+    M = jax.jit(lambda x: multigrid.vcycle(grid, hier, lambda v: ppe.ppe_matvec(A, v), A.diag,
+                                           A.active, x))
+    rng = np.random.default_rng(1)
+    u1, u2 = (jnp.asarray(rng.standard_normal(case.n)) for _ in range(2))
+    m12, m21 = float(jnp.vdot(u1, M(u2))), float(jnp.vdot(u2, M(u1)))
+    assert abs(m12 - m21) <= 1e-12 * abs(m12), (m12, m21)
+    assert float(jnp.vdot(u1, M(u1))) > 0.0
+    z = jnp.zeros_like(b)
+    k_mg = int(ppe.count_cg_iterations(A, b, z, 1e-8, 500, M=M))
+    k_jac = int(ppe.count_cg_iterations(A, b, z, 1e-8, 500))
+    assert k_mg <= 15 and 3 * k_mg < k_jac, (k_mg, k_jac)
+    p_mg, res_mg = ppe.solve_pressure(A, b, z, 1e-10, 500, M=M)
+    p_jac, res_jac = ppe.solve_pressure(A, b, z, 1e-10, 2000)
+    assert float(res_mg) <= 1e-10 and float(res_jac) <= 1e-10
+    # both at |r| <= 1e-10 |b|; the condition number (~1e4 here) leaves them 1e-6 apart at most
+    scale = float(jnp.max(jnp.abs(p_jac)))
+    assert float(jnp.max(jnp.abs(p_mg - p_jac))) <= 1e-6 * scale
+
+
+def test_periodic_cell_counts_halve_without_an_odd_seam():
+    """A periodic direction gets a cell count k 2^m that halves m times (37 cells of 2 dp fit the
+    period; 36 = 9 x 4 loses one, 32 would lose 5 > 37 / 8); a walled one halves while it can."""
+    grid = multigrid.make_cell_grid((0.0, -0.5), (3.0, 5.5), (True, False), 1 / 25, 0.2)
+    nx = [lev.shape[0] for lev in grid.levels]
+    ny = [lev.shape[1] for lev in grid.levels]
+    assert nx[:3] == [36, 18, 9] and all(k == 9 for k in nx[3:]), nx
+    assert ny[:3] == [75, 38, 19], ny
+    assert np.prod(grid.levels[-1].shape) <= grid.coarsest, grid.levels[-1]
