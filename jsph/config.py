@@ -46,8 +46,9 @@ class Numerics:
     cycles cost as much as the iterations they save (SDD, float64, idle 2-core CPU: step 0.611 s
     against 0.585 s with Jacobi at 8.5k particles, 0.848 s against 1.111 s at 14.4k, 1.60 s
     against 3.00 s at 26k). mg_cycles: coarse cycles per level, 2 (default, W-cycle) or 1
-    (V-cycle: about twice the iterations, 23 against 12 from zero at 26k). cg_warm_start: start CG from the
-    previous step's pressure (default) instead of zero (benchmarks/bench_ppe.py measures both).
+    (V-cycle: about twice the iterations, 23 against 12 from zero at 26k). cg_warm_start: start
+    CG from the previous step's pressure (default) instead of zero (benchmarks/bench_ppe.py
+    measures both).
     viscous_form: the viscous term of eq (21). 'hybrid' (default): the central pair form of eq (14)
     (operators.vector_laplacian_central) for every particle that is solid or has a solid neighbour,
     eq (15) per component (operators.vector_laplacian) for the rest of the fluid. The central form
