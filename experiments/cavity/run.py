@@ -30,7 +30,7 @@ jax.config.update("jax_enable_x64", True)
 
 import numpy as np  # noqa: E402
 
-from jsph import io, reference_data  # noqa: E402
+from jsph import io, reference_data, summary  # noqa: E402
 from jsph.cases.single_phase import cavity, wall_clearance  # noqa: E402
 from jsph.config import Numerics  # noqa: E402
 from jsph.phases import FLUID, WALL  # noqa: E402
@@ -140,32 +140,37 @@ def collect(res_dir):
     rows = [json.load(open(os.path.join(res_dir, f))) for f in sorted(os.listdir(res_dir))
             if f.endswith(".json")]
     metrics = []
+    ghia = "Ghia, Ghia & Shin, J. Comput. Phys. 48 (1982) 387, Tables I-II (jsph/reference_data.py)"
     for r in rows:
         tag = f"{r['scheme']} Re {int(r['re'])} n {r['resolution']} t {r['t_end']:.3g}"
-        base = {"resolution": r["resolution"], "n_particles": r["n_particles"],
-                "precision": "float64", "t": r["t_end"]}
+        base = dict(resolution={"particles_across": r["resolution"]},
+                    n_particles=r["n_particles"], t=r["t_end"])
         if "ghia_max_dev_u" in r:
-            for k in ("ghia_max_dev_u", "ghia_max_dev_v"):
-                metrics.append({"name": f"{k} {tag}", "max_abs_deviation_lid_speeds": r[k],
-                                "reference": "Ghia, Ghia & Shin 1982, Tables I-II", **base})
-        metrics.append({"name": f"min wall-particle distance {tag}",
-                        "criterion": "fluid never within 0.5 dp of a wall particle",
-                        "value": r["min_wall_particle_distance_dp"],
-                        "passed": r["min_wall_particle_distance_dp"] >= 0.5 and not r["error"],
-                        **base})
-        metrics.append({"name": f"min surface clearance {tag} (ours, no reference)",
-                        "value_dp": r["min_surface_clearance_dp"], **base})
+            for k, line in (("ghia_max_dev_u", "u on the vertical centreline"),
+                            ("ghia_max_dev_v", "v on the horizontal centreline")):
+                metrics.append(summary.absolute_deviation(
+                    f"largest deviation of {line}, {tag}", r[k], "lid speeds", ghia, **base))
+        d = r["min_wall_particle_distance_dp"]
+        metrics.append(summary.criterion(
+            f"min wall-particle distance {tag}", "fluid never within 0.5 dp of a wall particle "
+            "(and the run completes)", d, bool(d >= 0.5 and not r["error"]), **base))
+        metrics.append(summary.own_value(f"min surface clearance / dp {tag}",
+                                         r["min_surface_clearance_dp"], "ours, no reference",
+                                         **base))
     targets = {(100, 50): 0.02, (1000, 100): 0.04}
     for r in rows:
         tgt = targets.get((int(r["re"]), r["resolution"]))
         if tgt and r["scheme"] == "midpoint" and "ghia_max_dev_u" in r:
             v = max(r["ghia_max_dev_u"], r["ghia_max_dev_v"])
-            metrics.append({"criterion": f"Re {int(r['re'])}, {r['resolution']} across: largest "
-                                         f"centreline deviation from Ghia < {tgt}",
-                            "value": v, "passed": v < tgt, "resolution": r["resolution"],
-                            "n_particles": r["n_particles"]})
-    with open(os.path.join(HERE, "summary.json"), "w") as fh:
-        json.dump({"metrics": metrics, "machine": machine_info()}, fh, indent=1)
+            metrics.append(summary.criterion(
+                f"issue target, Re {int(r['re'])}, {r['resolution']} across",
+                f"largest centreline deviation from Ghia below {tgt} lid speeds", v,
+                bool(v < tgt), resolution={"particles_across": r["resolution"]},
+                n_particles=r["n_particles"], t=r["t_end"]))
+    summary.write_summary(os.path.join(HERE, "summary.json"), "cavity", metrics,
+                          precision="float64", device="cpu (2 cores)",
+                          wall_seconds=float(sum(r["wall_seconds"] for r in rows)),
+                          machine=machine_info())
     plot(rows)
 
 

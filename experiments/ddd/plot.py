@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jsph import summary  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 # Table 2 of the paper (DDD1, minimum gap (c - d)/d against c_r; first column chosen), via
@@ -81,8 +83,8 @@ def main():
              "vertical. "
              "Reproduce: `python experiments/ddd/run.py ddd1 --cr ...`, `... ddd2`, then "
              "`python experiments/ddd/plot.py`.", ""]
-    summ_metrics = {}
-    best_info = None
+    summ_metrics = []
+    summ_wall = 0.0
     for name in ("ddd1", "ddd2"):
         rs = runs(name)
         if not rs:
@@ -153,28 +155,36 @@ def main():
             fig.savefig(os.path.join(HERE, f"{name}_snapshots.png"), dpi=110)
             plt.close(fig)
         chosen = min(rs, key=lambda x: abs(x[0]["min_gap_over_dp"] - 1.0))[0]
-        summ_metrics[f"{name} min gap / dp (c_r={chosen['repulsion']:g})"] = {
-            "ours": chosen["min_gap_over_dp"], "reference": 1.0,
-            "source": "issue target 0.5-1.5 dp; paper Table 2 chose c_r for a gap of about one dp",
-            "rel_error": abs(chosen["min_gap_over_dp"] - 1.0)}
-        summ_metrics[f"{name} kissing and tumbling (1 = both)"] = {
-            "ours": float(chosen["kissing"] and chosen["tumbling"]), "reference": 1.0,
-            "source": "Fortes et al. 1987; Glowinski et al. 2001 (DKT)",
-            "rel_error": 0.0 if chosen["kissing"] and chosen["tumbling"] else 1.0}
-        if best_info is None or chosen["n_particles"] > best_info["n_particles"]:
-            best_info = chosen
+        res = {"d_over_dp": chosen["resolution"]}
+        common = dict(resolution=res, n_particles=chosen["n_particles"],
+                      repulsion_c_r=chosen["repulsion"], t_end=chosen["t_end"])
+        gap = chosen["min_gap_over_dp"]
+        summ_metrics.append(summary.criterion(
+            f"{name} min gap / dp (c_r={chosen['repulsion']:g}, the run closest to 1 dp)",
+            "minimum surface gap between 0.5 and 1.5 dp (paper Table 2 chose c_r for a gap of "
+            "about one dp; c_r here chosen among our runs for it, so not an independent check)",
+            gap, bool(0.5 <= gap <= 1.5), **common))
+        if name == "ddd1":
+            summ_metrics.append(summary.relative_error(
+                f"ddd1 min gap / d (c_r={chosen['repulsion']:g})", chosen["min_gap_over_d"],
+                TABLE2_CHOSEN_GAP, "paper Table 2 (DDD1, chosen c_r, at the paper's resolution "
+                "d/dp about 14.5, not this one)", **common))
+        summ_metrics.append(summary.criterion(
+            f"{name} kissing and tumbling (c_r={chosen['repulsion']:g})",
+            "the discs kiss (gap < 2 dp) and tumble (line of centres past 45 degrees), as in "
+            "Fortes et al. 1987 and Glowinski et al. 2001", float(chosen["kissing"] and
+                                                                  chosen["tumbling"]),
+            bool(chosen["kissing"] and chosen["tumbling"]), **common))
+        summ_wall += sum(i["wall_seconds"] for i, _ in rs)
     lines += calibration_section()
     lines += ["Figures: `ddd1_history.png`, `ddd2_history.png` (y, u_y of both discs, gap), "
               "`ddd1_snapshots.png`, `ddd2_snapshots.png`."]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
-    if best_info:
-        summ = {"case": "ddd", "n_particles": best_info["n_particles"],
-                "d_over_dp": best_info["resolution"], "precision": "float64",
-                "device": "cpu (2 cores)", "wall_seconds": best_info["wall_seconds"],
-                "metrics": summ_metrics}
-        with open(os.path.join(HERE, "summary.json"), "w") as fh:
-            json.dump(summ, fh, indent=2)
+    if summ_metrics:
+        summary.write_summary(os.path.join(HERE, "summary.json"), "ddd", summ_metrics,
+                              precision="float64", device="cpu (2 cores)",
+                              wall_seconds=summ_wall)
     print("\n".join(lines))
 
 

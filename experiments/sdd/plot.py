@@ -14,6 +14,8 @@ import numpy as np  # noqa: E402
 
 from run import TABLE1  # noqa: E402
 
+from jsph import summary  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 COMP = os.path.join(RES, "component")  # session-1 runs: per-component viscous form (see below)
@@ -36,6 +38,9 @@ def main():
               "gamma = 0.25, zeta = 0.05, density = phase, viscous_dt = fluid) unless stated. "
               f"Paper values: Table 1 ({PAPER_PROD}). Reproduce: `python experiments/sdd/run.py all`"
               " then `python experiments/sdd/plot.py`.", ""]
+    # the hand-written section on the midpoint run (results/res6_midpoint_extrapolated.*)
+    if os.path.exists(os.path.join(HERE, "MIDPOINT.md")):
+        lines += open(os.path.join(HERE, "MIDPOINT.md")).read().splitlines()
     # resolution study
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     rows = []
@@ -218,36 +223,34 @@ def main():
         os.path.join(HERE, "NOTES.md")) else []
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
-    if best:
-        summary = {
-            "case": "sdd", "n_particles": best["n_particles"], "d_over_dp": best["resolution"],
-            "precision": "float64", "device": best["device"], "wall_seconds": best["wall_seconds"],
-            "metrics": {
-                "u_y(t=30)": {"ours": best["uy30"], "reference": u_p,
-                              "source": "paper Table 1 (WHM, V=100, d/dp=18)",
-                              "rel_error": abs(best["uy30"] - u_p) / abs(u_p)},
-                "y(t=30)": {"ours": best["y30"], "reference": y_p,
-                            "source": "paper Table 1 (WHM, V=100, d/dp=18)",
-                            "rel_error": abs(best["y30"] - y_p) / drop},
-            },
-        }
-        summary["metrics"]["y(t=30)"]["note"] = "rel_error of y is relative to the drop height 15.5"
-        if best.get("viscous_time", "explicit") == "implicit":
-            summary["metrics"]["u_y(t=30)"]["note"] = (
-                "implicit (Crank-Nicolson) viscous step, viscous_time=implicit, beyond the paper")
-            summary["metrics"]["y(t=30)"]["note"] += "; implicit viscous step"
-        if best is not explicit_best and explicit_best is not None:
-            # the best run uses the implicit viscous step: give the paper's explicit scheme too
-            e = explicit_best
-            tag = f"explicit viscous step, d/dp={e['resolution']:g}"
-            summary["metrics"][f"u_y(t=30), {tag}"] = {
-                "ours": e["uy30"], "reference": u_p, "source": "paper Table 1 (WHM, V=100, d/dp=18)",
-                "rel_error": abs(e["uy30"] - u_p) / abs(u_p)}
-            summary["metrics"][f"y(t=30), {tag}"] = {
-                "ours": e["y30"], "reference": y_p, "source": "paper Table 1 (WHM, V=100, d/dp=18)",
-                "rel_error": abs(e["y30"] - y_p) / drop,
-                "note": "rel_error of y is relative to the drop height 15.5"}
-        json.dump(summary, open(os.path.join(HERE, "summary.json"), "w"), indent=2)
+    metrics, wall = [], 0.0
+    src = f"paper Table 1 (WHM, V = 100, {PAPER_PROD}, explicit scheme)"
+    for r, scheme in [(r, "explicit viscous step (paper)") for r in rows] + [
+            (r, "implicit Crank-Nicolson viscous step (beyond the paper)") for r in imp_rows]:
+        if "uy30" not in r:
+            continue
+        common = dict(resolution={"d_over_dp": r["resolution"]}, n_particles=r["n_particles"],
+                      scheme=scheme, wall_seconds=r["wall_seconds"])
+        label = f"d/dp={r['resolution']:g}, {scheme.split(' (')[0]}"
+        metrics.append(summary.relative_error(f"u_y(t=30), {label}", r["uy30"], u_p, src,
+                                              **common))
+        metrics.append(summary.relative_error(
+            f"y(t=30), {label}", r["y30"], y_p, src,
+            error_over_drop_height=abs(r["y30"] - y_p) / drop, **common))
+        wall += r["wall_seconds"]
+    mid, _ = load("res6_midpoint_extrapolated")
+    if mid:
+        common = dict(resolution={"d_over_dp": mid["resolution"]}, n_particles=mid["n_particles"],
+                      scheme="midpoint time scheme, extrapolated wall pressure (beyond the paper)",
+                      wall_seconds=None)
+        metrics.append(summary.relative_error("u_y(t=30), d/dp=6, midpoint, extrapolated walls",
+                                              mid["uy30"], u_p, src, **common))
+        metrics.append(summary.relative_error(
+            "y(t=30), d/dp=6, midpoint, extrapolated walls", mid["y30"], y_p, src,
+            error_over_drop_height=abs(mid["y30"] - y_p) / drop, **common))
+    if metrics:
+        summary.write_summary(os.path.join(HERE, "summary.json"), "sdd", metrics,
+                              precision="float64", device="cpu (2 cores)", wall_seconds=wall)
 
 
 if __name__ == "__main__":

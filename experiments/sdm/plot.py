@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jsph import summary  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 H = 8.0
@@ -75,16 +77,24 @@ def main():
         fig.savefig(os.path.join(HERE, "sdm_migration.png"), dpi=110)
         plt.close(fig)
         info = rs[-1][0]
-        with open(os.path.join(HERE, "summary.json"), "w") as fh:
-            json.dump({"case": "sdm", "n_particles": info["n_particles"],
-                       "d_over_dp": 2 * info["resolution"], "precision": "float64",
-                       "device": "cpu (2 cores)",
-                       "wall_seconds": info.get("wall_seconds_total", info["wall_seconds"]),
-                       "metrics": {"distance from centreline / H at t_end": {
-                           "ours": info["distance_over_H_end"], "reference": 0.0,
-                           "source": "Feng, Hu & Joseph 1994; paper Fig. 10 (final position on "
-                                     "the centreline); issue target below 0.02",
-                           "rel_error": info["distance_over_H_end"]}}}, fh, indent=2)
+        common = dict(resolution={"r_over_dp": info["resolution"]},
+                      n_particles=info["n_particles"], box_length_over_r=info["length"],
+                      t_end=info["t_end"])
+        metrics = [
+            summary.criterion(
+                "distance from the centreline / H at t_end",
+                "below 0.02 (issue target; the disc ends on the centreline: Feng, Hu & Joseph "
+                "1994, paper Fig. 10)", info["distance_over_H_end"],
+                bool(info["distance_over_H_end"] < 0.02), **common),
+            summary.criterion(
+                "mean v / (G r) over the last 20 % of the run",
+                "below 1e-3 in magnitude (at rest on the centreline; a disc still moving has not "
+                "reached its final position)", info["mean_v_late"],
+                bool(abs(info["mean_v_late"]) < 1e-3), **common),
+        ]
+        summary.write_summary(os.path.join(HERE, "summary.json"), "sdm", metrics,
+                              precision="float64", device="cpu (2 cores)",
+                              wall_seconds=info.get("wall_seconds_total", info["wall_seconds"]))
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

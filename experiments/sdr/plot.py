@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jsph import summary  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 STOKES = 0.5  # Jeffery (1922): free disc in unbounded Stokes shear, omega/G = 1/2
@@ -165,31 +167,28 @@ def main():
         r75 = [r for r in res if r["resolution"] == 7.5]
         hi = [x for x in sweep if x["Rep"] == 50.0]
         one_ = [x for x in sweep if x["Rep"] == 1.0]
-        metrics = {
-            f"omega/G at Rep={lo['Rep']:g} (r/dp=5)": {
-                "ours": lo["omega_over_G"], "reference": STOKES,
-                "source": "Jeffery (1922), unbounded Stokes shear; issue target within 4 %",
-                "rel_error": abs(lo["omega_over_G"] - STOKES) / STOKES},
-        }
+        def common(r):
+            return dict(resolution={"r_over_dp": r["resolution"]}, n_particles=r["n_particles"],
+                        Rep=r["Rep"])
+
+        metrics = [summary.relative_error(
+            f"omega/G at Rep={lo['Rep']:g} (r/dp={lo['resolution']:g})", lo["omega_over_G"],
+            STOKES, "Jeffery (1922), free disc in unbounded Stokes shear, omega/G = 1/2 (the "
+            "channel walls of the case confine it; issue target within 4 %)", **common(lo))]
         if r75 and top["resolution"] != 7.5:
-            metrics[f"omega/G at Rep=1, r/dp={top['resolution']:g} vs r/dp=7.5"] = {
-                "ours": top["omega_over_G"], "reference": r75[0]["omega_over_G"],
-                "source": "our resolution study (convergence check)",
-                "rel_error": abs(top["omega_over_G"] - r75[0]["omega_over_G"])
-                / r75[0]["omega_over_G"]}
+            metrics.append(summary.own_value(
+                f"omega/G at Rep=1, r/dp={top['resolution']:g} relative to r/dp=7.5",
+                abs(top["omega_over_G"] - r75[0]["omega_over_G"]) / r75[0]["omega_over_G"],
+                "self-convergence", omega_over_G=top["omega_over_G"],
+                omega_over_G_coarser=r75[0]["omega_over_G"], **common(top)))
         if hi and one_:
             ratio = hi[0]["omega_over_G"] / one_[0]["omega_over_G"]
-            metrics["omega/G(Rep=50) / omega/G(Rep=1) (r/dp=5)"] = {
-                "ours": ratio, "reference": 1.0,
-                "source": "must be below 1: " + TREND,
-                "rel_error": abs(1.0 - ratio)}
-        summ = {"case": "sdr", "n_particles": top["n_particles"],
-                "d_over_dp": 2 * top["resolution"], "precision": "float64",
-                "device": "cpu (2 cores)",
-                "wall_seconds": float(sum(s["wall_seconds"] for s in sweep + res)),
-                "metrics": metrics}
-        with open(os.path.join(HERE, "summary.json"), "w") as fh:
-            json.dump(summ, fh, indent=2)
+            metrics.append(summary.criterion(
+                f"omega/G(Rep=50) / omega/G(Rep=1) (r/dp={hi[0]['resolution']:g})",
+                "below 1: " + TREND, ratio, bool(ratio < 1.0), **common(hi[0])))
+        summary.write_summary(os.path.join(HERE, "summary.json"), "sdr", metrics,
+                              precision="float64", device="cpu (2 cores)",
+                              wall_seconds=float(sum(s["wall_seconds"] for s in sweep + res)))
     print("\n".join(lines))
 
 

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jsph import summary  # noqa: E402
+
 from run import TABLE4  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -32,7 +34,7 @@ def main():
              "| D | particles across W | a/dp | particles | Re_t ours | paper | Xia et al. 2009 | "
              "Suzuki & Inamuro | diff vs paper | final x / W | final theta (rad) | t_end | wall s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    metrics = {}
+    metrics = []
     for info, _ in rs:
         ref = TABLE4[info["D"]]
         diff = (info["Re_t"] - ref["paper"]) / ref["paper"]
@@ -42,10 +44,21 @@ def main():
                      f"{ref['Xia et al. 2009']} | {ref['Suzuki & Inamuro']} | {100 * diff:+.1f} % | "
                      f"{info['x_final'] / W:.3f} | {info['theta_final']:.3f} | "
                      f"{info['t_end']:.0f} | {info['wall_seconds']:.0f} |")
-        metrics[f"Re_t (D={info['D']:g})"] = {
-            "ours": info["Re_t"], "reference": ref["paper"],
-            "source": "paper Table 4 (Xia et al. 2009: %g)" % ref["Xia et al. 2009"],
-            "rel_error": abs(diff)}
+        common = dict(resolution={"a_over_dp": info["a_over_dp"],
+                                  "particles_across_W": info["resolution"]},
+                      n_particles=info["n_particles"], D=info["D"], t_end=info["t_end"],
+                      u_late_change=info["u_late_change"])
+        metrics.append(summary.relative_error(f"Re_t (D={info['D']:g}) against the paper",
+                                              info["Re_t"], ref["paper"], "paper Table 4",
+                                              **common))
+        metrics.append(summary.relative_error(
+            f"Re_t (D={info['D']:g}) against Xia et al. 2009", info["Re_t"],
+            ref["Xia et al. 2009"], "Xia et al. 2009 as quoted in the paper's Table 4", **common))
+        metrics.append(summary.criterion(
+            f"terminal state reached (D={info['D']:g})",
+            "|u_y(end) - u_y(0.85 t_end)| / |mean u_y| over the last 15 % of the run below 0.2 % "
+            "(a terminal velocity)",
+            info["u_late_change"], bool(info["u_late_change"] < 2e-3), **common))
     lines += ["", "The velocity is still changing at the end of a run by the fraction given as "
               "`u_late_change` in results/*.json.", "",
               "Figures: `sed_paths.png` (x(y), theta(y), u_y(t))."]
@@ -69,12 +82,9 @@ def main():
         fig.savefig(os.path.join(HERE, "sed_paths.png"), dpi=110)
         plt.close(fig)
         big = max(rs, key=lambda x: x[0]["n_particles"])[0]
-        with open(os.path.join(HERE, "summary.json"), "w") as fh:
-            json.dump({"case": "sed", "n_particles": big["n_particles"],
-                       "d_over_dp": big["a_over_dp"], "precision": "float64",
-                       "device": "cpu (2 cores)",
-                       "wall_seconds": float(sum(i["wall_seconds"] for i, _ in rs)),
-                       "metrics": metrics}, fh, indent=2)
+        summary.write_summary(os.path.join(HERE, "summary.json"), "sed", metrics,
+                              precision="float64", device="cpu (2 cores)",
+                              wall_seconds=float(sum(i["wall_seconds"] for i, _ in rs)))
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jsph import summary  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 
@@ -35,10 +37,12 @@ def _figure(info, path):
     plt.close(fig)
 
 
-def _gap_metric(info, source):
+def _gap_metric(name, info, criterion):
     gap = info["min_gap_over_dp"]
-    return {"ours": gap, "reference": 0.0, "source": source,
-            "rel_error": 0.0 if gap > 0 else 1.0}
+    return summary.criterion(name, criterion, gap, bool(gap > 0),
+                             resolution={"d_over_dp": info["resolution"]},
+                             n_particles=info["n_particles"], n_bodies=info["n_bodies"],
+                             repulsion_c_r=info.get("repulsion", 0.5))
 
 
 def main():
@@ -109,25 +113,25 @@ def main():
     main_run = infos.get("n20_res6")
     best = with_r[0] if with_r else main_run
     if best is not None:
-        metrics = {}
-        for i in with_r:
-            metrics[f"smallest surface gap / dp, close-packed, c_r = {i['repulsion']:g}"] = \
-                _gap_metric(i, "no overlap (gap > 0) while the discs start inside the "
-                               "repulsion's range")
+        metrics = [_gap_metric(f"smallest surface gap / dp, close-packed, c_r = {i['repulsion']:g}",
+                               i, "no overlap (gap > 0) while the discs start inside the "
+                                  "repulsion's range") for i in with_r]
         for i in without:
-            metrics["smallest surface gap / dp, close-packed, c_r = 0 (contrast)"] = {
-                "ours": i["min_gap_over_dp"], "reference": 0.0,
-                "source": "no repulsion: shows what eq (27) prevents; not a target",
-                "rel_error": 0.0}
+            gap = i["min_gap_over_dp"]
+            metrics.append(summary.own_value(
+                "smallest surface gap / dp, close-packed, c_r = 0 (contrast, not a target: "
+                "what eq (27) prevents)", gap, "ours, no reference",
+                resolution={"d_over_dp": i["resolution"]}, n_particles=i["n_particles"],
+                n_bodies=i["n_bodies"], repulsion_c_r=0.0))
         if main_run:
-            metrics["smallest surface gap / dp over the run (spacing 2 d)"] = _gap_metric(
-                main_run, "no overlap (gap > 0); the discs had only just reached the "
-                          "repulsion's range by t_end")
-        with open(os.path.join(HERE, "summary.json"), "w") as fh:
-            json.dump({"case": "suspension", "n_particles": best["n_particles"],
-                       "d_over_dp": best["resolution"], "precision": "float64",
-                       "device": "cpu (2 cores)", "wall_seconds": best["wall_seconds"],
-                       "metrics": metrics}, fh, indent=2)
+            metrics.append(_gap_metric(
+                "smallest surface gap / dp over the run (spacing 2 d)", main_run,
+                "no overlap (gap > 0); the discs had only just reached the repulsion's range "
+                "by t_end"))
+        summary.write_summary(os.path.join(HERE, "summary.json"), "suspension", metrics,
+                              precision="float64", device="cpu (2 cores)",
+                              wall_seconds=float(sum(i["wall_seconds"] for i in with_r + without)
+                                                 + (main_run["wall_seconds"] if main_run else 0)))
     cp = os.path.join(RES, "cost.json")
     if os.path.exists(cp):
         c = json.load(open(cp))

@@ -29,7 +29,7 @@ jax.config.update("jax_enable_x64", True)
 
 import numpy as np  # noqa: E402
 
-from jsph import analytic  # noqa: E402
+from jsph import analytic, summary  # noqa: E402
 from jsph.cases.single_phase import taylor_green  # noqa: E402
 from jsph.config import Numerics  # noqa: E402
 from jsph.phases import FLUID  # noqa: E402
@@ -117,24 +117,31 @@ def collect(cfg, res_dir, out):
     rows = [json.load(open(os.path.join(res_dir, f))) for f in sorted(os.listdir(res_dir))
             if f.endswith(".json")]
     metrics = []
+    exact = "exact Taylor-Green decay u0 exp(-8 pi^2 t / Re) (jsph/analytic.py)"
     for r in rows:
+        base = dict(resolution={"particles_across": r["resolution"]},
+                    n_particles=r["n_particles"], scheme=r["scheme"])
         for a in r["at"]:
             tag = f"{r['scheme']} Re {int(r['re'])} n {r['resolution']} t {a['t']:.3g}"
-            for k in ("peak_error", "l2_error"):
-                metrics.append({
-                    "name": f"{k} {tag}", "rel_error": abs(a[k]) if k == "l2_error" else a[k],
-                    "reference": "exact Taylor-Green decay", "resolution": r["resolution"],
-                    "n_particles": r["n_particles"], "precision": "float64", "t": a["t"]})
+            dec = float(analytic.taylor_green_decay(a["t"], r["re"]))  # exact peak speed
+            metrics.append(summary.relative_error(
+                f"peak speed {tag}", dec * (1.0 + a["peak_error"]), dec, exact, t=a["t"],
+                signed_error=a["peak_error"], **base))
+            metrics.append(summary.relative_field_error(
+                f"L2 velocity error {tag}", a["l2_error"], "L2 over the particles, relative to "
+                "the exact field's L2", exact, t=a["t"], **base))
     # the issue's target: Re 100, 50 across, default CFL, t = 1 (peak < 0.5 %, L2 < 1 %)
     for r in rows:
         if r["re"] == 100 and r["resolution"] == 50 and r["scheme"] == cfg["default_scheme"]:
             a = r["at"][0]
-            metrics.append({"criterion": "Re 100, 50 across, t = 1: |peak error| < 0.005",
-                            "value": abs(a["peak_error"]), "passed": abs(a["peak_error"]) < 0.005,
-                            "resolution": 50, "n_particles": r["n_particles"]})
-            metrics.append({"criterion": "Re 100, 50 across, t = 1: L2 error < 0.01",
-                            "value": a["l2_error"], "passed": a["l2_error"] < 0.01,
-                            "resolution": 50, "n_particles": r["n_particles"]})
+            base = dict(resolution={"particles_across": 50}, n_particles=r["n_particles"],
+                        t=a["t"])
+            metrics.append(summary.criterion("issue target: peak speed, Re 100, n 50, t 1",
+                                             "|peak error| < 0.005", abs(a["peak_error"]),
+                                             bool(abs(a["peak_error"]) < 0.005), **base))
+            metrics.append(summary.criterion("issue target: L2 error, Re 100, n 50, t 1",
+                                             "L2 error < 0.01", a["l2_error"],
+                                             bool(a["l2_error"] < 0.01), **base))
     orders = []
     for scheme in cfg["schemes"]:
         for re in cfg["reynolds"]:
@@ -145,10 +152,11 @@ def collect(cfg, res_dir, out):
                     orders.append({"scheme": scheme["name"], "re": re, "t": cfg["times"][ti],
                                    "resolutions": [r["resolution"] for r in sel],
                                    "fitted_order_l2 (ours, fitted)": fitted_order(sel, "l2_error", ti)})
-    summary = {"metrics": metrics, "fitted_orders": orders, "machine": machine_info(),
-               "commits": sorted({str(r.get("git", {}).get("commit")) for r in rows})}
-    with open(os.path.join(out, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=1)
+    summary.write_summary(os.path.join(out, "summary.json"), "taylor_green", metrics,
+                          precision="float64", device="cpu (2 cores)",
+                          wall_seconds=float(sum(r["wall_seconds"] for r in rows)),
+                          fitted_orders=orders, machine=machine_info(),
+                          commits=sorted({str(r.get("git", {}).get("commit")) for r in rows}))
     with open(os.path.join(out, "results.json"), "w") as fh:
         json.dump(rows, fh, indent=1)
     plot(cfg, rows, out)

@@ -1,0 +1,66 @@
+"""The summary.json schema (jsph/summary.py) and the committed experiment summaries."""
+
+import glob
+import json
+import os
+
+import pytest
+
+from jsph import summary
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RES = {"d_over_dp": 6}
+
+
+def test_relative_error_is_against_a_nonzero_external_reference():
+    m = summary.relative_error("u", -0.36, -0.3565, "paper Table 1", resolution=RES,
+                               n_particles=8508)
+    assert m["rel_error"] == pytest.approx(0.0035 / 0.3565, rel=1e-12)
+    with pytest.raises(ValueError, match="non-zero reference"):
+        summary.relative_error("gap", 0.1, 0.0, "target", resolution=RES, n_particles=10)
+    with pytest.raises(ValueError, match="source"):
+        summary.relative_error("u", 1.0, 2.0, "", resolution=RES, n_particles=10)
+
+
+def test_criterion_and_own_values_carry_no_rel_error():
+    c = summary.criterion("ratio", "below 1", 0.6, True, resolution=RES, n_particles=10)
+    assert c["passed"] is True and "rel_error" not in c
+    with pytest.raises(ValueError, match="bool"):
+        summary.criterion("ratio", "below 1", 0.6, 1, resolution=RES, n_particles=10)
+    o = summary.own_value("c_r", 970.0, "fitted", resolution=RES, n_particles=10)
+    assert o["label"] == "fitted" and "rel_error" not in o
+    with pytest.raises(ValueError, match="label"):
+        summary.own_value("c_r", 970.0, "reference", resolution=RES, n_particles=10)
+    with pytest.raises(ValueError, match="resolution"):
+        summary.own_value("c_r", 970.0, "fitted", resolution=6, n_particles=10)
+
+
+def test_check_metric_rejects_a_rel_error_that_is_not_one():
+    bad = summary.relative_error("u", 1.1, 1.0, "exact", resolution=RES, n_particles=10)
+    bad["rel_error"] = 0.0  # a pass flag posing as an error
+    with pytest.raises(ValueError, match="rel_error"):
+        summary.check_metric(bad)
+    with pytest.raises(ValueError, match="exactly one"):
+        summary.check_metric({"name": "x", "resolution": RES, "n_particles": 1, "value": 1})
+
+
+def test_write_summary_is_atomic_and_checked(tmp_path):
+    path = tmp_path / "summary.json"
+    good = [summary.criterion("a", "below 1", 0.5, True, resolution=RES, n_particles=10)]
+    summary.write_summary(str(path), "x", good, precision="float64", device="cpu",
+                          wall_seconds=1.0)
+    before = path.read_text()
+    with pytest.raises(ValueError, match="duplicate"):
+        summary.write_summary(str(path), "x", good + good, precision="float64", device="cpu",
+                              wall_seconds=1.0)
+    assert path.read_text() == before  # a refused summary leaves the earlier one intact
+
+
+@pytest.mark.parametrize("path", sorted(glob.glob(os.path.join(ROOT, "experiments", "*",
+                                                                "summary.json"))))
+def test_committed_summaries_follow_the_schema(path):
+    with open(path) as fh:
+        doc = json.load(fh)
+    assert doc["precision"] in ("float64", "float32") and doc["metrics"]
+    for m in doc["metrics"]:
+        summary.check_metric(m)
