@@ -44,7 +44,6 @@ def main():
     # resolution study
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     rows = []
-    best = None
     for tag in sorted(glob.glob(os.path.join(RES, "res*_whm_V100.json")),
                       key=lambda p: json.load(open(p))["resolution"]):
         tag = os.path.basename(tag)[:-5]
@@ -53,8 +52,6 @@ def main():
         ax[0].plot(d[:, 0], d[:, 2], label=lab)
         ax[1].plot(d[:, 0], d[:, 3], label=lab)
         rows.append(info)
-        if "uy30" in info and (best is None or info["resolution"] > best["resolution"]):
-            best = info
     # the same with the implicit (Crank-Nicolson) viscous step, beyond the paper
     imp_rows = []
     for tag in sorted(glob.glob(os.path.join(RES, "res*_whm_V100_implicit.json")),
@@ -64,10 +61,6 @@ def main():
         ax[0].plot(d[:, 0], d[:, 2], "--", label=lab)
         ax[1].plot(d[:, 0], d[:, 3], "--", label=lab)
         imp_rows.append(info)
-    explicit_best = best
-    for info in imp_rows:
-        if "uy30" in info and info["resolution"] > best["resolution"]:
-            best = info
     y_p, u_p = TABLE1[("whm", 100)]
     ax[0].plot([30], [y_p], "k*", ms=12, label="paper Table 1 (t = 30)")
     ax[1].plot([30], [u_p], "k*", ms=12, label="paper Table 1 (t = 30)")

@@ -81,7 +81,6 @@ def main():
         fig.tight_layout()
         fig.savefig(os.path.join(HERE, "sed_paths.png"), dpi=110)
         plt.close(fig)
-        big = max(rs, key=lambda x: x[0]["n_particles"])[0]
         summary.write_summary(os.path.join(HERE, "summary.json"), "sed", metrics,
                               precision="float64", device="cpu (2 cores)",
                               wall_seconds=float(sum(i["wall_seconds"] for i, _ in rs)))
