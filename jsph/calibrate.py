@@ -34,7 +34,7 @@ from jsph.step import Diagnostics, State, Stepper, make_rollout, make_stepper, s
 
 log = logging.getLogger("jsph")
 
-PARAM_NAMES = ("re", "viscosity_ratio", "density_ratio", "repulsion")
+PARAM_NAMES = ("re", "viscosity_ratio", "density_ratio", "repulsion", "wall_repulsion")
 
 
 def set_param(params: Params, name: str, value) -> Params:
@@ -49,7 +49,12 @@ def set_param(params: Params, name: str, value) -> Params:
 def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoint: bool = True,
                   light_carry: bool = True):
     """(stepper, nbrs0, f) with f(params, nbrs) -> ((state, nbrs), diag) over n_steps steps
-    (``checkpoint``, ``light_carry``: see :func:`jsph.step.make_rollout`)."""
+    (``checkpoint``, ``light_carry``: see :func:`jsph.step.make_rollout`).
+
+    A gradient is only as good as the trajectory under it: a neighbour list that overflowed
+    truncates pair rows, and an unconverged solve leaves the divergence in. ``diag`` reports
+    both; :func:`checked_neighbors` runs the trajectory once at given parameters, reallocates on
+    overflow and raises on an unconverged solve, and returns a list safe to differentiate with."""
     stepper = make_stepper(case, numerics)
     nbrs0 = stepper.allocate()
     rollout = make_rollout(stepper, n_steps, checkpoint=checkpoint, light_carry=light_carry)
@@ -59,6 +64,67 @@ def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoin
         return rollout(s0, nbrs, params)
 
     return stepper, nbrs0, f
+
+
+def trajectory_flags(diag: Diagnostics):
+    """(4,) floats of a rollout's diagnostics, with no gradient: any neighbour-list overflow (1/0),
+    the largest CG residual, the largest implicit-viscous residual, and 1 if every step stayed
+    finite with no particle leaving the domain."""
+    dt = diag.cg_residual.dtype
+    ok = jnp.all(diag.finite) & jnp.all(diag.n_escaped == 0)
+    return jax.lax.stop_gradient(jnp.stack([
+        jnp.any(diag.overflow).astype(dt), jnp.max(diag.cg_residual),
+        jnp.max(diag.visc_residual), ok.astype(dt)]))
+
+
+def check_flags(flags, numerics: Numerics, where: str) -> bool:
+    """Host check of :func:`trajectory_flags`: raise :class:`SimulationError` when a step diverged
+    or a solve ended above 100 times its tolerance (the runner's rule); return True when the
+    neighbour list overflowed (the caller reallocates and redoes), else False."""
+    over, cg, visc, ok = (float(x) for x in np.asarray(flags))
+    if over > 0:
+        return True
+    if ok < 1:
+        raise SimulationError(f"the trajectory diverged {where} (non-finite values or particles "
+                              "leaving the domain): its gradient would be meaningless")
+    msgs = []
+    if not cg <= 100 * numerics.cg_tol:
+        msgs.append(f"CG residual {cg:.3g} above tolerance {numerics.cg_tol:.3g} (cg_maxiter "
+                    f"{numerics.cg_maxiter})")
+    if not visc <= 100 * numerics.visc_tol:
+        msgs.append(f"implicit viscous residual {visc:.3g} above tolerance "
+                    f"{numerics.visc_tol:.3g} (visc_maxiter {numerics.visc_maxiter})")
+    if msgs:
+        raise SimulationError("unconverged solve " + where + ": " + "; ".join(msgs)
+                              + "; raise cg_maxiter / visc_maxiter or loosen the tolerance")
+    return False
+
+
+def _more_capacity(stepper: Stepper, nbrs, state, n):
+    """A neighbour list at ``state`` (None: the case's start) with at least 30 % more slots."""
+    cap = int(nbrs.idx.shape[1])
+    new = stepper.allocate(state)
+    if int(new.idx.shape[1]) <= cap:
+        new = stepper.allocate(state, max(1, int(0.3 * cap / n)))
+    return new
+
+
+def checked_neighbors(stepper: Stepper, f: Callable, params: Params, nbrs,
+                      max_reallocations: int = 4):
+    """Run ``f(params, nbrs)`` of :func:`trajectory_fn` forward once (jit) and return a neighbour
+    list that does not overflow over it, reallocated with more capacity as often as needed (at
+    most ``max_reallocations`` times). Raises :class:`SimulationError` when the trajectory
+    diverged, a solve did not converge, or the list still overflows."""
+    run = jax.jit(lambda p, nb: trajectory_flags(f(p, nb)[1]))
+    n = int(nbrs.idx.shape[0])
+    for _ in range(max_reallocations + 1):
+        if not check_flags(run(params, nbrs), stepper.numerics, "in the trajectory"):
+            return nbrs
+        log.warning("neighbour list overflow in the trajectory (capacity %d): reallocating",
+                    int(nbrs.idx.shape[1]))
+        nbrs = _more_capacity(stepper, nbrs, None, n)
+    raise SimulationError(f"the neighbour list still overflows after {max_reallocations} "
+                          "reallocations")
 
 
 def fit_scalar(
@@ -186,16 +252,18 @@ def interbody_min_distance(case: Case, state: State) -> float:
 
 
 def min_gap_fn(case: Case, numerics: Numerics | None, n_steps: int, pair=(0, 1),
-               contact: float = 1.0, checkpoint: bool = True):
+               contact: float = 1.0, checkpoint: bool = True, diagnostics: bool = False):
     """(stepper, f) with f(c_r, state, nbrs, params) -> the minimum over ``n_steps`` steps from
     ``state`` of ``surface_gap`` (hard minimum over the step sequence: its derivative is that of
-    the gap at the closest step, exact almost everywhere)."""
+    the gap at the closest step, exact almost everywhere). With ``diagnostics``, f returns
+    (gap, :func:`trajectory_flags`) for :func:`check_flags`."""
     stepper = make_stepper(case, numerics)
     rollout = make_rollout(stepper, n_steps, checkpoint=checkpoint)
 
     def f(c_r, state, nbrs, params):
         _, diag = rollout(state, nbrs, set_param(params, "repulsion", c_r))
-        return jnp.min(surface_gap(diag.body_x, pair, contact))
+        gap = jnp.min(surface_gap(diag.body_x, pair, contact))
+        return (gap, trajectory_flags(diag)) if diagnostics else gap
 
     return stepper, f
 
@@ -242,7 +310,8 @@ def calibrate_repulsion(
                          f"{case.n_bodies}")
     if method not in ("newton", "lbfgs", "adam"):
         raise ValueError(f"method must be 'newton', 'lbfgs' or 'adam', got {method!r}")
-    stepper, f = min_gap_fn(case, numerics, n_steps, pair, contact)
+    stepper, f = min_gap_fn(case, numerics, n_steps, pair, contact, diagnostics=True)
+    num = stepper.numerics
     params = case.params
     if nbrs is None:
         nbrs = stepper.allocate(state)
@@ -251,12 +320,22 @@ def calibrate_repulsion(
     c0 = float(params.repulsion) if init is None else float(init)
     if not c0 > 0:
         raise ValueError(f"initial c_r = {c0!r} must be positive (it is fitted in log space)")
-    gap_of = lambda c: f(c, state, nbrs, params)  # noqa: E731
     hist = []
     if method != "newton":
-        loss = lambda c: ((gap_of(c) - target_gap) / target_gap) ** 2  # noqa: E731
+        flags_of = jax.jit(lambda c, s, nb, p: f(c, s, nb, p)[1])
+        if check_flags(flags_of(c0, state, nbrs, params), num, f"at c_r = {c0:.4g}"):
+            nbrs = _more_capacity(stepper, nbrs, state, case.n)
+
+        def loss(c):
+            return ((f(c, state, nbrs, params)[0] - target_gap) / target_gap) ** 2
 
         def cb(h):
+            # every optimiser step is checked at its value; the list cannot be reallocated inside
+            # the optax loop, so an overflow there stops the fit
+            flags = flags_of(h["value"], state, nbrs, params)
+            if check_flags(flags, num, f"at c_r = {h['value']:.4g}"):
+                raise SimulationError(f"neighbour list overflow at c_r = {h['value']:.4g}: pass "
+                                      "nbrs with more capacity (stepper.allocate(state, extra))")
             hist.append({"step": h["step"], "value": h["value"], "loss": h["loss"]})
             if callback is not None:
                 callback(hist[-1])
@@ -268,16 +347,29 @@ def calibrate_repulsion(
     # particle arrays in the program and constant-fold over them at every compile
     @jax.jit
     def value_and_slope(theta, state, nbrs, params):
-        return jax.jvp(lambda th: f(jnp.exp(th), state, nbrs, params), (theta,),
-                       (jnp.ones_like(theta),))
+        (gap, flags), (slope, _) = jax.jvp(lambda th: f(jnp.exp(th), state, nbrs, params),
+                                           (theta,), (jnp.ones_like(theta),))
+        return gap, slope, flags
 
     theta = jnp.log(jnp.asarray(c0, dtype=params.re.dtype))
-    for k in range(steps):
-        gap, slope = (float(x) for x in value_and_slope(theta, state, nbrs, params))
+    k, reallocations = 0, 0
+    while k < steps:
+        gap, slope, flags = value_and_slope(theta, state, nbrs, params)
+        if check_flags(flags, num, f"at c_r = {float(jnp.exp(theta)):.4g}"):
+            if reallocations >= 4:
+                raise SimulationError("the neighbour list still overflows after 4 reallocations")
+            log.warning("calibrate_repulsion: neighbour list overflow (capacity %d): "
+                        "reallocating and redoing the step", int(nbrs.idx.shape[1]))
+            nbrs = _more_capacity(stepper, nbrs, state, case.n)
+            reallocations += 1
+            continue
+        gap, slope = float(gap), float(slope)
+        k += 1
         if not (math.isfinite(gap) and math.isfinite(slope)):
             raise FloatingPointError(f"non-finite gap or slope at c_r = {float(jnp.exp(theta))}: "
                                      f"{gap}, {slope}")
-        hist.append({"step": k, "value": float(jnp.exp(theta)), "gap": gap, "dgap_dlog": slope})
+        hist.append({"step": k - 1, "value": float(jnp.exp(theta)), "gap": gap,
+                     "dgap_dlog": slope})
         if callback is not None:
             callback(hist[-1])
         res = gap - target_gap
@@ -302,7 +394,8 @@ def calibrate_repulsion(
 BATCH_AXIS = "batch"
 
 #: short names accepted for the swept parameter (the CLI's ``--param``), besides the field names
-PARAM_ALIASES = {"V": "viscosity_ratio", "cr": "repulsion", "Re": "re", "D": "density_ratio"}
+PARAM_ALIASES = {"V": "viscosity_ratio", "cr": "repulsion", "Re": "re", "D": "density_ratio",
+                 "cw": "wall_repulsion"}
 
 #: allowed values of each sweepable field: (low, high, low_open); the same bounds as the case
 #: builders (jsph.cases.box: V in [1, 1e6], D in (0, 1e3]; re > 0; ddd: c_r in [0, 1e6])
@@ -311,6 +404,7 @@ PARAM_RANGES = {
     "viscosity_ratio": (1.0, 1e6, False),
     "density_ratio": (0.0, 1e3, True),
     "repulsion": (0.0, 1e6, False),
+    "wall_repulsion": (0.0, 1e6, False),
 }
 
 

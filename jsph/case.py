@@ -20,7 +20,9 @@ class Params(eqx.Module):
     """Physical parameters (dimensionless, paper eq 4-5).
 
     re: Reynolds number; viscosity_ratio V (B,) and density_ratio D (B,) per body;
-    repulsion c_r; gravity (2,): the gravitational acceleration vector g / (u_c^2 / l_c)
+    repulsion c_r (eq 27, between bodies); wall_repulsion c_w: the body-wall contact force of the
+    same form (beyond the paper; 0 = off, the paper); gravity (2,): the gravitational
+    acceleration vector g / (u_c^2 / l_c)
     (bodies feel (1 - 1/rho) g, eq 4 with PARAMETERS.md); body_force (2,): uniform acceleration on
     every fluid and solid particle (drives Poiseuille flow).
     """
@@ -31,14 +33,15 @@ class Params(eqx.Module):
     repulsion: jax.Array
     gravity: jax.Array
     body_force: jax.Array
+    wall_repulsion: jax.Array
 
     @staticmethod
     def make(re, viscosity_ratio=(), density_ratio=(), repulsion=0.0, gravity=(0.0, 0.0),
-             body_force=(0.0, 0.0), dtype=None):
+             body_force=(0.0, 0.0), wall_repulsion=0.0, dtype=None):
         dtype = dtype or jnp.result_type(float)
         f = lambda x: jnp.asarray(x, dtype=dtype)  # noqa: E731
         return Params(f(re), f(viscosity_ratio), f(density_ratio), f(repulsion), f(gravity),
-                      f(body_force))
+                      f(body_force), f(wall_repulsion))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

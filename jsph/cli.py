@@ -14,8 +14,8 @@
 ``checkpoint_every`` (``sweep`` uses ``steps_per_chunk`` and ``checkpoint_every``: every that
 many chunks it rewrites sweep.h5 and sweep_checkpoint.npz, and ``--resume`` continues from the
 latter; an interrupted or diverged sweep keeps its accepted steps). Every key is checked before
-anything compiles. ``sweep`` NAME is V (viscosity_ratio), cr (repulsion), Re (re) or
-D (density_ratio), or the field name; it must be a parameter of the case.
+anything compiles. ``sweep`` NAME is V (viscosity_ratio), cr (repulsion), cw (wall_repulsion),
+Re (re) or D (density_ratio), or the field name; it must be a parameter of the case.
 """
 
 from __future__ import annotations

@@ -31,8 +31,9 @@ class Numerics:
     interior). Measured safe for translating bodies (experiments/sdd) and, with the hybrid viscous
     form and its stricter limit near bodies, for the rotating SDR disc down to Rep = 0.01
     (experiments/sdr; session 1 saw it blow up there with the per-component form).
-    force_dt: add the body-force limit gamma sqrt(h / |a|) (not in the paper; it matters only for
-    the first steps from rest). cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
+    force_dt: add the force limit gamma sqrt(h / |a|), a the body force and buoyancy plus the
+    largest body acceleration of the contact forces (eq 27, body-wall) of the previous step (not
+    in the paper; it matters for the first steps from rest and in contact). cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
     above 100 cg_tol, or an implicit viscous solve above 100 visc_tol (the iteration limit was

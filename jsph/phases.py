@@ -63,3 +63,11 @@ def body_colors(pairs: Pairs, kind, body, h):
     own = (pair_sum(pairs, pairs.wc * same, n) + w0 * (kind == SOLID)) / den
     oth = pair_sum(pairs, pairs.wc * other, n) / den
     return own, oth
+
+
+def wall_color(pairs: Pairs, kind, h):
+    """Colour of the wall particles at each particle, sum_j W_ij [j wall] / (sum_j W_ij + W(0))
+    with the cubic kernel (the normalisation of :func:`body_colors`). (N,)."""
+    n = kind.shape[0]
+    den = pair_sum(pairs, pairs.wc, n) + kernels.cubic_w(0.0, h)
+    return pair_sum(pairs, pairs.wc * (kind[pairs.j] == WALL), n) / den

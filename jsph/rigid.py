@@ -1,4 +1,4 @@
-"""Rigid bodies: rigidity constraint (eqs 9-12) and inter-body repulsion (eq 27).
+"""Rigid bodies: rigidity constraint (eqs 9-12), inter-body repulsion (eq 27), body-wall contact.
 
 Contract: body reductions are ``jax.ops.segment_sum`` over the body id (id B = "no body" is dropped),
 so any number of bodies costs the same code. Lever arms use the periodic displacement function.
@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 
 from jsph.pairs import Pairs, pair_sum
-from jsph.phases import SOLID
+from jsph.phases import SOLID, WALL
 
 
 def cross2(a, b):
@@ -80,6 +80,15 @@ def rotate(v, angle):
     return jnp.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], axis=-1)
 
 
+def _colour_weighted_push(pairs: Pairs, kind, partner, ratio, coefficient, dp):
+    """c ratio_i sum_j x_ij / dp over the pairs of ``partner`` (P,) bool within the colour support,
+    on the solid particles (the form of eq 27). (N, 2)."""
+    n = kind.shape[0]
+    sel = partner & (pairs.wc > 0)
+    s = pair_sum(pairs, jnp.where(sel[:, None], pairs.x_ij, 0.0), n) / dp
+    return jnp.where((kind == SOLID)[:, None], coefficient * ratio[:, None] * s, 0.0)
+
+
 def repulsive_force(pairs: Pairs, kind, body, own_color, other_color, dp, c_r):
     """Particle-level repulsion between bodies (eq 27):
 
@@ -88,14 +97,31 @@ def repulsive_force(pairs: Pairs, kind, body, own_color, other_color, dp, c_r):
     neighbouring bodies the colour ratio uses the summed colour of all other bodies.
     Zero unless c^beta_i > 0. Returns (N, 2) (force per unit volume, dimensionless).
     """
-    n = kind.shape[0]
-    other = (
-        (kind[pairs.i] == SOLID)
-        & (kind[pairs.j] == SOLID)
-        & (body[pairs.i] != body[pairs.j])
-        & (pairs.wc > 0)
-    )
-    s = pair_sum(pairs, jnp.where(other[:, None], pairs.x_ij, 0.0), n) / dp
+    other = ((kind[pairs.i] == SOLID) & (kind[pairs.j] == SOLID)
+             & (body[pairs.i] != body[pairs.j]))
     ratio = other_color / jnp.where(own_color > 0, own_color, 1.0)
-    f = c_r * ratio[:, None] * s
-    return jnp.where((kind == SOLID)[:, None], f, 0.0)
+    return _colour_weighted_push(pairs, kind, other, ratio, c_r, dp)
+
+
+def wall_contact_force(pairs: Pairs, kind, own_color, wall_colour, dp, c_w):
+    """Body-wall contact force of the eq-(27) kind (beyond the paper, which has none):
+
+    f_i = c_w (c^w_i / c^alpha_i) sum_j x_ij / dp for a solid particle i of body alpha, over the
+    wall particles j within the colour support (2h); c^w is the wall colour
+    (:func:`jsph.phases.wall_color`). It pushes a body away from a wall it comes within about
+    2h of, as eq (27) pushes bodies apart, and is zero farther away. (N, 2), per unit volume."""
+    walls = (kind[pairs.i] == SOLID) & (kind[pairs.j] == WALL)
+    ratio = wall_colour / jnp.where(own_color > 0, own_color, 1.0)
+    return _colour_weighted_push(pairs, kind, walls, ratio, c_w, dp)
+
+
+def contact_acceleration(force, rho, psi, body, n_bodies):
+    """Largest body acceleration |sum_i f_i V_i| / sum_i rho_i V_i (V_i = 1/psi_i) of the contact
+    forces ``force`` (N, 2) over the bodies: the rigid response that the eq-(18) force limit
+    bounds (the particles of a body move together, so its own acceleration sets the step)."""
+    vol = 1.0 / psi
+    total = body_sum(vol[:, None] * force, body, n_bodies)
+    mass = body_sum(vol * rho, body, n_bodies)
+    s2 = jnp.sum(total * total, axis=-1)
+    acc = jnp.where(s2 > 0, jnp.sqrt(jnp.where(s2 > 0, s2, 1.0)), 0.0) / mass  # finite gradient
+    return jnp.max(acc) if n_bodies else jnp.zeros((), force.dtype)

@@ -119,7 +119,13 @@ def state_to_arrays(state: State) -> dict:
 
 
 def arrays_to_state(arrays: dict) -> State:
-    return State(**{f.name: jnp.asarray(arrays[f"state/{f.name}"]) for f in dataclasses.fields(State)})
+    def field(name):
+        key = f"state/{name}"
+        if key not in arrays and name == "a_contact":  # checkpoints written before it existed
+            return jnp.zeros((), jnp.asarray(arrays["state/t"]).dtype)
+        return jnp.asarray(arrays[key])
+
+    return State(**{f.name: field(f.name) for f in dataclasses.fields(State)})
 
 
 def _progress(total, quiet, desc):

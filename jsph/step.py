@@ -68,7 +68,9 @@ class State(eqx.Module):
     r, u: (N, 2) positions and velocities; p: (N,) pressure (relative to the fluid hydrostatic head,
     eq 4); rho, mu: (N,) interpolated density and viscosity at r (eqs 6-8); t: time; step: count;
     body_x, body_u: (B, 2) reference point (initial volume-weighted centroid, moved rigidly) and
-    velocity of each body; body_theta, body_omega: (B,) rotation angle and angular velocity.
+    velocity of each body; body_theta, body_omega: (B,) rotation angle and angular velocity;
+    a_contact: the largest body acceleration of the contact forces (eq 27 between bodies and the
+    body-wall contact) in the last step, for the contact limit of eq (18) in the next.
     """
 
     r: jax.Array
@@ -82,6 +84,7 @@ class State(eqx.Module):
     body_u: jax.Array
     body_theta: jax.Array
     body_omega: jax.Array
+    a_contact: jax.Array
 
 
 class Diagnostics(eqx.Module):
@@ -318,8 +321,17 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)
         return p, grad_p, res, cg_its, A.overflow
 
+    def contact_forces(pairs, params: Params):
+        """Eq (27) between bodies plus the body-wall contact force, per unit volume (N, 2)."""
+        own_c, oth_c = phases.body_colors(pairs, kind, body, h)
+        f = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
+        wall_c = phases.wall_color(pairs, kind, h)
+        return f + rigid.wall_contact_force(pairs, kind, own_c, wall_c, dp, params.wall_repulsion)
+
     def time_step(state: State, params: Params, central):
-        """Eq (18): dt = gamma min_j (h / |u_j|, Re h^2 rho_j / mu_j), over non-wall particles.
+        """Eq (18): dt = gamma min_j (h / |u_j|, Re h^2 rho_j / mu_j), over non-wall particles;
+        with ``force_dt`` also gamma sqrt(h / |a|), a the body force, buoyancy and contact
+        (eq 27 and body-wall) accelerations (beyond the paper).
 
         Where the central form (14) acts (``central``), its longitudinal eigenvalue is three times
         the Laplacian's (it is the Laplacian plus 2 grad div), so mu_j counts three times there:
@@ -341,9 +353,20 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         if numerics.force_dt:
             g = safe_norm(params.gravity)
             buoy = jnp.max(jnp.abs(1.0 - 1.0 / params.density_ratio)) * g if nb else 0.0
-            acc = safe_norm(params.body_force) + buoy
-            dt = jnp.where(acc > 0, jnp.minimum(dt, gamma * jnp.sqrt(h / jnp.where(acc > 0, acc, 1.0))), dt)
+            # body force, buoyancy and the contact forces of the last step (eq 27, wall contact)
+            acc = safe_norm(params.body_force) + buoy + (state.a_contact if nb else 0.0)
+            dt_force = gamma * jnp.sqrt(h / jnp.where(acc > 0, acc, 1.0))
+            dt = jnp.where(acc > 0, jnp.minimum(dt, dt_force), dt)
         return jnp.minimum(dt, numerics.dt_max), u_max
+
+    def shifted_positions(body_shift):
+        """The case's positions with every body's particles moved by ``body_shift`` (B, 2)."""
+        r = jnp.asarray(case.positions)
+        if body_shift is None:
+            return r
+        shift = jnp.asarray(body_shift, r.dtype)
+        bsafe = jnp.minimum(body, nb - 1)
+        return r + jnp.where((body < nb)[:, None], shift[bsafe], 0.0)
 
     def init(params: Params, nbrs=None, body_shift=None) -> State:
         """Initial state; pass ``nbrs`` (from ``allocate()``) to call it inside ``jit``/``grad``.
@@ -351,24 +374,34 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         ``body_shift`` (B, 2), optional: move every body's particles by that much before the
         state is built (differentiable: gradients with respect to the initial body positions).
         Keep it well below the neighbour-list skin, or allocate ``nbrs`` at the moved positions.
+        The state is built by one compiled program (op-by-op it took 12 s on a 576-particle
+        cavity, compiled 1 s).
         """
-        r = jnp.asarray(case.positions)
-        u = jnp.asarray(case.velocities)
         if body_shift is not None:
             if not nb:
                 raise ValueError("body_shift given but the case has no bodies")
-            shift = jnp.asarray(body_shift, r.dtype)
-            if shift.shape != (nb, 2):
-                raise ValueError(f"body_shift must have shape ({nb}, 2), got {shift.shape}")
-            bsafe = jnp.minimum(body, nb - 1)
-            r = r + jnp.where((body < nb)[:, None], shift[bsafe], 0.0)
+            if jnp.shape(body_shift) != (nb, 2):
+                raise ValueError(f"body_shift must have shape ({nb}, 2), got "
+                                 f"{jnp.shape(body_shift)}")
         if nbrs is None:
-            nbrs = allocate_at(r)
+            nbrs = allocate_at(shifted_positions(body_shift))
+        return initial_state(params, nbrs, body_shift)
+
+    @jax.jit
+    def initial_state(params: Params, nbrs, body_shift) -> State:
+        """The body of :func:`init` (compiled): properties, kernel sums, body frames at t = 0."""
+        r = shifted_positions(body_shift)
+        u = jnp.asarray(case.velocities)
+        if body_shift is not None:
+            shift = jnp.asarray(body_shift, r.dtype)
         pairs = geometry(r, nbrs)
         rho, mu = properties(pairs, params)
         psi, _, _ = kernel_sums(pairs)
         dtype = r.dtype
+        a_contact = jnp.zeros((), dtype)
         if nb:
+            a_contact = rigid.contact_acceleration(contact_forces(pairs, params), rho, psi, body,
+                                                   nb)
             ref = jnp.asarray(
                 np.stack([case.positions[case.body == b][0] for b in range(nb)])
             ).astype(dtype)
@@ -383,7 +416,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return State(
             r=r, u=u, p=jnp.zeros(n, dtype), rho=rho, mu=mu, t=jnp.zeros((), dtype),
             step=jnp.zeros((), jnp.int32), body_x=bx, body_u=bu,
-            body_theta=jnp.zeros(nb, dtype), body_omega=bo,
+            body_theta=jnp.zeros(nb, dtype), body_omega=bo, a_contact=a_contact,
         )
 
     def allocate_at(r):
@@ -395,13 +428,14 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return nbr_fns.allocate(r + offset, extra_capacity=extra_capacity)
 
     def finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its, visc_res, div_max,
-                    u_max, overflow):
+                    u_max, overflow, a_contact):
         """The new :class:`State` and the step's :class:`Diagnostics` (escape and finiteness
         checks); ``bodies`` = (body_x, body_u, body_theta, body_omega) at n + 1."""
         bx_new, bu_new, theta_new, bo_new = bodies
         new = State(
             r=r_new, u=u_new, p=p, rho=rho, mu=mu, t=state.t + dt, step=state.step + 1,
             body_x=bx_new, body_u=bu_new, body_theta=theta_new, body_omega=bo_new,
+            a_contact=a_contact,
         )
         lo = jnp.where(per_j, -jnp.inf, -0.5 * dp)
         hi = jnp.where(per_j, jnp.inf, box_j + 0.5 * dp)
@@ -441,9 +475,10 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         u_w = walls.wall_velocity(pairs, u, kind, wall_u)
         pw = (operators.rigid_pair_weight(pairs, is_solid, body)
               if nb and numerics.rigid_pairs == "exclude" else None)
+        a_contact = state.a_contact
         if nb:
-            own_c, oth_c = phases.body_colors(pairs, kind, body, h)
-            f_rep = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
+            f_rep = contact_forces(pairs, params)
+            a_contact = rigid.contact_acceleration(f_rep, rho, psi, body, nb)
 
         def add_forces(visc):  # + body force, buoyancy and repulsion (27), per unit mass
             acc = visc + params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
@@ -498,7 +533,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         u_new = jnp.where((kind == WALL)[:, None], u_w, u_new)
         bodies = (bx_new, bu_new, theta_new, bo_new)
         new, diag = finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
-                                visc_res, div_max, u_max, overflow)
+                                visc_res, div_max, u_max, overflow, a_contact)
         return (new, nbrs), diag
 
     def central_proxy(state: State):
@@ -542,9 +577,10 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         pw = (operators.rigid_pair_weight(pairs, is_solid, body)
               if nb and numerics.rigid_pairs == "exclude" else None)
         f_b = params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
+        a_contact = state.a_contact
         if nb:
-            own_c, oth_c = phases.body_colors(pairs, kind, body, h)
-            f_rep = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
+            f_rep = contact_forces(pairs, params)
+            a_contact = rigid.contact_acceleration(f_rep, rho, psi, body, nb)
             f_b = f_b + f_rep / rho[:, None]
 
         def visc_acc(v):  # div(mu grad v) / (rho Re) with v's wall rows extrapolated (eq 21)
@@ -602,7 +638,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
         bodies = (bx_new, bu_new, theta_new, bo_new)
         new, diag = finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
-                                jnp.zeros((), dt.dtype), div_max, u_max, overflow)
+                                jnp.zeros((), dt.dtype), div_max, u_max, overflow, a_contact)
         return (new, nbrs), diag
 
     if numerics.time_scheme == "midpoint":

@@ -4,7 +4,8 @@ Contract: each metric is built by one of five functions and is a flat dict with 
 ``resolution`` (a dict naming its measure, for example ``{"d_over_dp": 18}``) and ``n_particles``:
 
 - :func:`relative_error`: our value against an **external** reference (a paper's table, published
-  data, an analytic solution), with the reference's ``source``; ``rel_error = |ours - ref| / |ref|``.
+  data, an analytic solution), with the reference's ``source``;
+  ``rel_error = |ours - ref| / |ref|``.
 - :func:`relative_field_error`: a relative norm of a field error against an analytic or
   published field (``rel_error`` with ``norm``, for example the L2 error of a velocity field).
 - :func:`absolute_deviation`: the largest absolute deviation from external data, in named units

@@ -1,12 +1,16 @@
 """Differentiable trajectories: reverse mode against central finite differences and forward mode,
 for the viscosity ratio V and the repulsion coefficient c_r (float64)."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from jsph.calibrate import (
     calibrate_repulsion,
+    checked_neighbors,
     fit_scalar_gauss_newton,
     min_gap_fn,
     set_param,
@@ -14,6 +18,7 @@ from jsph.calibrate import (
 )
 from jsph.cases.box import build_box
 from jsph.config import Numerics
+from jsph.runner import SimulationError
 from jsph.step import make_rollout, make_stepper
 
 WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
@@ -194,3 +199,23 @@ def test_light_carry_checkpointing_gives_the_same_gradient_with_less_memory():
     # same arithmetic on identical inputs; 1e-12 allows for XLA fusing the two programs differently
     assert abs(gl - gh) <= 1e-12 * abs(gh), (gl, gh)
     assert ml < mh, (ml, mh)
+
+
+def test_trajectory_checks_reallocate_on_overflow_and_raise_on_unconverged_solves(caplog):
+    """checked_neighbors (issue 16): a truncated neighbour list that overflows over the trajectory
+    is reallocated until the run no longer overflows; a pressure solve stopped after 2 CG
+    iterations (residual far above 100 cg_tol) raises instead of yielding a gradient."""
+    disc = ({"shape": "disc", "center": (1.0, 1.2), "radius": 0.3, "V": 10.0, "D": 1.5},)
+    case = build_box("chk", 2.0, 2.4, 1 / 10, 39.1, WALLS, gravity=(0.0, -1.0), bodies=disc)
+    stepper, nbrs, f = trajectory_fn(case, Numerics(), 3)
+    half = nbrs.idx.shape[1] // 2
+    small = dataclasses.replace(nbrs, idx=nbrs.idx[:, :half], max_occupancy=half,
+                                reference_position=nbrs.reference_position + 1e3)
+    with caplog.at_level("WARNING", logger="jsph"):
+        fixed = checked_neighbors(stepper, f, case.params, small)
+    assert "neighbour list overflow in the trajectory" in caplog.text  # the small list did overflow
+    assert fixed.idx.shape[1] > half
+    num = Numerics(cg_maxiter=2, cg_precond="jacobi")
+    stepper2, nbrs2, f2 = trajectory_fn(case, num, 3)
+    with pytest.raises(SimulationError, match="unconverged solve"):
+        checked_neighbors(stepper2, f2, case.params, nbrs2)

@@ -1,5 +1,6 @@
 """Rigid bodies: rigidity constraint (eqs 9-12), repulsion (eq 27), colour (eq 6), geometry errors."""
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -212,3 +213,56 @@ def test_free_disc_in_couette_turns_at_half_the_shear_rate():
     w = -float(s.body_omega[0])
     assert 0.40 < w < 0.55, w
     assert abs(float(s.body_x[0, 1]) - 3.0) < 0.01  # stays on the centreline (symmetry)
+
+
+def test_wall_contact_force_range_and_direction():
+    """The body-wall contact force (eq-27 kind): zero beyond the colour support, pushing the body
+    away from the wall (up, from the bottom) inside it, and linear in c_w."""
+    def body_force(gap, c_w):
+        case = build_box("wc", 3.0, 3.0, 1 / 10, 39.1, WALLS,
+                         bodies=({"shape": "disc", "center": (1.5, 0.5 + gap), "radius": 0.5,
+                                  "V": 100.0, "D": 1.5},))
+        st, s, pairs = _pairs(case)
+        own, _ = phases.body_colors(pairs, jnp.asarray(case.kind), jnp.asarray(case.body), st.h)
+        wall_c = phases.wall_color(pairs, jnp.asarray(case.kind), st.h)
+        f = rigid.wall_contact_force(pairs, jnp.asarray(case.kind), own, wall_c, case.dp, c_w)
+        psi = operators.number_density(pairs, case.n, st.h)
+        return np.asarray(jnp.sum(f / psi[:, None], axis=0))
+
+    far = body_force(2 * 1.33 / 10 * 2 + 0.05, 10.0)  # surface farther than 2h from the wall
+    assert np.all(far == 0.0)
+    near = body_force(0.06, 10.0)
+    # up; sideways only the ring layout's asymmetry (measured 7e-8 of the vertical force)
+    assert near[1] > 0 and abs(near[0]) < 1e-5 * near[1]
+    np.testing.assert_allclose(body_force(0.06, 30.0), 3.0 * near, rtol=1e-12,
+                               atol=1e-12 * near[1])
+
+
+def test_wall_contact_keeps_a_settling_disc_out_of_the_bottom_and_enters_the_time_step():
+    """A heavy disc (D 2.5) released 2 dp above the bottom wall: without the contact force it
+    sinks into the wall layers within 40 steps (measured: surface 1.0 dp below the wall, a fluid
+    particle pushed out of the domain); with c_w = 100 its surface stays at least 0.5 dp above
+    the wall (measured 0.58 dp). The contact acceleration of the last step bounds the next step (eq 18 force limit):
+    from a state whose a_contact is 1e4 the step is gamma sqrt(h / (a_buoyancy + 1e4))."""
+    dp = 1 / 8
+    case = build_box("wallc", 2.0, 2.0, dp, 39.1, WALLS, gravity=(0.0, -1.0),
+                     bodies=({"shape": "disc", "center": (1.0, 0.5 + 2 * dp), "radius": 0.5,
+                              "V": 100.0, "D": 2.5},))
+    st = make_stepper(case, Numerics())
+    s0 = st.init(case.params)
+    nb = st.allocate(s0)
+    roll = jax.jit(make_rollout(st, 40, checkpoint=False))
+
+    def run(c_w, state=s0):
+        p = eqx.tree_at(lambda q: q.wall_repulsion, case.params, jnp.asarray(c_w))
+        (s, _), d = roll(state, nb, p)
+        return (np.asarray(d.body_x)[:, 0, 1] - 0.5) / dp, d
+
+    gap0, d0 = run(0.0)
+    assert gap0.min() < 0.0 or int(d0.n_escaped.max()) > 0  # nothing else keeps it out
+    gap, d = run(100.0)
+    assert gap.min() >= 0.5 and int(d.n_escaped.max()) == 0, gap.min()
+    assert not bool(d.overflow.any())
+    _, d_stiff = run(100.0, eqx.tree_at(lambda s: s.a_contact, s0, jnp.asarray(1e4)))
+    expect = Numerics().gamma * np.sqrt(st.h / ((1 - 1 / 2.5) + 1e4))
+    np.testing.assert_allclose(float(d_stiff.dt[0]), expect, rtol=1e-12)

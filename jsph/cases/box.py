@@ -59,6 +59,7 @@ def build_box(
     gravity=(0.0, 0.0),
     bodies: tuple = (),
     repulsion: float = 0.0,
+    wall_repulsion: float = 0.0,
     t_end: float = 1.0,
     numerics: Numerics | None = None,
     initial_velocity=None,
@@ -70,12 +71,16 @@ def build_box(
     for bottom/top, y speed for left/right). bodies: dicts with 'shape' ('disc' with 'radius', or
     'ellipse' with 'a', 'b', 'angle'), 'center', 'V' (viscosity ratio), 'D' (density ratio).
     initial_velocity: optional callable (M, 2) positions -> (M, 2) velocities for the fluid.
+    repulsion: c_r of eq (27) between bodies; wall_repulsion: c_w of the body-wall contact force
+    (:func:`jsph.rigid.wall_contact_force`, beyond the paper; 0 = off).
     """
     numerics = numerics or Numerics()
     check_range("lx", lx, 0.0, math.inf, low_open=True)
     check_range("ly", ly, 0.0, math.inf, low_open=True)
     check_range("re", re, 0.0, math.inf, low_open=True)
     check_range("dp", dp, 0.0, math.inf, low_open=True)
+    check_range("repulsion", repulsion, 0.0, 1e6)
+    check_range("wall_repulsion", wall_repulsion, 0.0, 1e6)
     for s in SIDES:
         check_choice(f"sides.{s}", sides.get(s), ("wall", "periodic"))
     for a, b in (("left", "right"), ("bottom", "top")):
@@ -152,6 +157,7 @@ def build_box(
         viscosity_ratio=[b.get("V", 100.0) for b in bodies],
         density_ratio=[b.get("D", 1.0) for b in bodies],
         repulsion=repulsion,
+        wall_repulsion=wall_repulsion,
         gravity=gravity,
         body_force=body_force,
     )

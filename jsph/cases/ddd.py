@@ -23,13 +23,14 @@ PRESETS = {
 }
 
 DEFAULTS = {"resolution": 8.0, "gap": 2.0, "x_offset": 0.02, "viscosity_ratio": 100.0,
-            "repulsion": 0.5, **PRESETS["ddd1"]}
+            "repulsion": 0.5, "wall_repulsion": 0.0, **PRESETS["ddd1"]}
 
 
 def build(resolution=8.0, re=56.0, density_ratio=1.1, width=10.0, height=30.0, y_upper=25.0,
           gap=2.0, x_offset=0.02, viscosity_ratio=100.0, repulsion=0.5, t_end=100.0,
-          numerics: Numerics | None = None, name="ddd"):
-    """Two discs of diameter 1, centres c = ``gap`` apart on (nearly) the same vertical line."""
+          wall_repulsion=0.0, numerics: Numerics | None = None, name="ddd"):
+    """Two discs of diameter 1, centres c = ``gap`` apart on (nearly) the same vertical line;
+    ``wall_repulsion``: c_w of the body-wall contact force (0 = off, the paper)."""
     check_range("resolution", resolution, 6.0, 60.0)
     check_range("gap", gap, 1.0, 20.0)
     check_range("repulsion", repulsion, 0.0, 1e6)
@@ -43,8 +44,8 @@ def build(resolution=8.0, re=56.0, density_ratio=1.1, width=10.0, height=30.0, y
     )
     return build_box(name, width, height, dp, re, {s: "wall" for s in
                      ("left", "right", "bottom", "top")}, gravity=(0.0, -1.0), bodies=bodies,
-                     repulsion=repulsion, t_end=t_end, numerics=numerics,
-                     info={"d": 1.0, "dp": dp})
+                     repulsion=repulsion, wall_repulsion=wall_repulsion, t_end=t_end,
+                     numerics=numerics, info={"d": 1.0, "dp": dp})
 
 
 def build_ddd1(**kw):

@@ -22,12 +22,15 @@ DEFAULTS = {
     "x0": 4.0,
     "y0": 16.0,
     "t_end": 30.0,
+    "wall_repulsion": 0.0,
 }
 
 
 def build(resolution=6.0, re=39.1, density_ratio=1.25, viscosity_ratio=100.0, width=8.0,
-          height=24.0, x0=4.0, y0=16.0, t_end=30.0, numerics: Numerics | None = None):
-    """The SDD case at d/dp = ``resolution``."""
+          height=24.0, x0=4.0, y0=16.0, t_end=30.0, wall_repulsion=0.0,
+          numerics: Numerics | None = None):
+    """The SDD case at d/dp = ``resolution``. ``wall_repulsion`` (c_w, 0 = off as in the paper)
+    switches on the body-wall contact force, for runs down to the bottom."""
     check_range("resolution", resolution, 6.0, 60.0)
     check_range("density_ratio", density_ratio, 0.0, 100.0, low_open=True)
     dp = 1.0 / resolution
@@ -37,6 +40,6 @@ def build(resolution=6.0, re=39.1, density_ratio=1.25, viscosity_ratio=100.0, wi
         gravity=(0.0, -1.0),
         bodies=({"shape": "disc", "center": (x0, y0), "radius": 0.5, "V": viscosity_ratio,
                  "D": density_ratio},),
-        t_end=t_end, numerics=numerics,
+        wall_repulsion=wall_repulsion, t_end=t_end, numerics=numerics,
         info={"d": 1.0, "drop_height": y0 - 0.5},
     )

@@ -13,11 +13,11 @@ from jsph.config import Numerics, check_range
 
 DEFAULTS = {"n_bodies": 20, "columns": 5, "spacing": 2.0, "resolution": 6.0, "re": 40.0,
             "density_ratio": 1.5, "viscosity_ratio": 100.0, "repulsion": 0.5, "seed": 0,
-            "t_end": 40.0}
+            "t_end": 40.0, "wall_repulsion": 0.0}
 
 
 def build(n_bodies=20, columns=5, spacing=2.0, resolution=6.0, re=40.0, density_ratio=1.5,
-          viscosity_ratio=100.0, repulsion=0.5, seed=0, t_end=40.0,
+          viscosity_ratio=100.0, repulsion=0.5, seed=0, t_end=40.0, wall_repulsion=0.0,
           numerics: Numerics | None = None):
     check_range("n_bodies", n_bodies, 1, 100000)
     check_range("columns", columns, 1, 10000)
@@ -36,4 +36,5 @@ def build(n_bodies=20, columns=5, spacing=2.0, resolution=6.0, re=40.0, density_
                        "D": density_ratio})
     return build_box("suspension", width, height, 1.0 / resolution, re,
                      {s: "wall" for s in ("left", "right", "bottom", "top")}, gravity=(0.0, -1.0),
-                     bodies=tuple(bodies), repulsion=repulsion, t_end=t_end, numerics=numerics)
+                     bodies=tuple(bodies), repulsion=repulsion,
+                     wall_repulsion=wall_repulsion, t_end=t_end, numerics=numerics)
