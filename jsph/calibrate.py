@@ -135,18 +135,29 @@ def fit_scalar(
     learning_rate: float = 0.1,
     rtol: float = 1e-4,
     callback: Callable | None = None,
+    linesearch: str = "backtracking",
 ):
     """Minimise ``loss(value)`` over a positive scalar, optimising log(value) with optax.
 
-    method 'lbfgs' (default): ``optax.lbfgs`` with its zoom line search (each iteration may call
-    the loss a few times); 'adam': Adam with a cosine-decayed learning rate. Stops when the relative
-    change of the value falls below ``rtol`` or after ``steps`` optimiser steps.
+    method 'lbfgs' (default): ``optax.lbfgs`` with a line search (each iteration may call the
+    loss a few times): ``linesearch`` 'backtracking' (default; Armijo backtracking,
+    ``optax.scale_by_backtracking_linesearch``) or 'zoom' (optax's default strong-Wolfe zoom,
+    whose program holds more copies of the loss: the notebook's twin fit took 99 s with it
+    against 70 s, compilation included, and 7 against 8 iterations, on this CPU); 'adam': Adam
+    with a cosine-decayed learning rate. Stops when the relative change of the value falls below
+    ``rtol`` or after ``steps`` optimiser steps.
     Returns (value, history: list of dicts with step, value, loss, grad_log).
     """
     theta = jnp.log(jnp.asarray(init, dtype=jnp.result_type(float)))
     obj = lambda th: loss(jnp.exp(th))  # noqa: E731
     if method == "lbfgs":
-        opt = optax.lbfgs()
+        if linesearch == "backtracking":
+            opt = optax.lbfgs(linesearch=optax.scale_by_backtracking_linesearch(
+                max_backtracking_steps=20, store_grad=True))
+        elif linesearch == "zoom":
+            opt = optax.lbfgs()
+        else:
+            raise ValueError(f"linesearch must be 'backtracking' or 'zoom', got {linesearch!r}")
         vg = optax.value_and_grad_from_state(obj)
     elif method == "adam":
         opt = optax.adam(optax.cosine_decay_schedule(learning_rate, steps, alpha=0.01))

@@ -50,7 +50,9 @@ class Case:
 
     positions, velocities: (N, 2); kind, body: (N,) int (body = n_bodies for non-body particles);
     wall_velocity: (N, 2) prescribed velocity of wall particles; box: (2,) domain size;
-    periodic: (bool, bool); dp: lattice spacing; t_end: default end time; info: free metadata.
+    periodic: (bool, bool); dp: lattice spacing; t_end: default end time; info: free metadata;
+    body_volume, body_inertia: (B,) the exact area and polar moment of area (about the centroid)
+    of each body's shape, or None (used by ``Numerics(body_inertia='exact')``).
     """
 
     name: str
@@ -67,6 +69,8 @@ class Case:
     t_end: float
     info: dict = dataclasses.field(default_factory=dict)
     config: dict = dataclasses.field(default_factory=dict)
+    body_volume: np.ndarray | None = None
+    body_inertia: np.ndarray | None = None
 
     @property
     def n(self) -> int:

@@ -33,7 +33,8 @@ class Numerics:
     (experiments/sdr; session 1 saw it blow up there with the per-component form).
     force_dt: add the force limit gamma sqrt(h / |a|), a the body force and buoyancy plus the
     largest body acceleration of the contact forces (eq 27, body-wall) of the previous step (not
-    in the paper; it matters for the first steps from rest and in contact). cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
+    in the paper; it matters for the first steps from rest and in contact).
+    cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
     above 100 cg_tol, or an implicit viscous solve above 100 visc_tol (the iteration limit was
@@ -109,6 +110,16 @@ class Numerics:
     against 0.016 after 10 steps) but let the Re 1000 cavity at 20 across lose particles at
     t = 1.0 (paper) and 1.9 (midpoint). Known limit: a fluid at rest under a body force normal to
     a wall gets spurious velocities of about 0.016 in 10 steps (16 across; zero-gradient: 0.011).
+    body_inertia: 'particles' (default, the paper) gives a body the mass and moment of inertia of
+    its particles (sum of 1/psi and of |r|^2/psi, eq 12), which differ from the shape's at a
+    finite resolution (measured for the SDD disc: volume +4.8 %, +0.8 %, -2.6 %, -0.1 % and
+    moment +2.2 %, -1.1 %, -4.8 %, -0.6 % at d/dp 6, 8, 11, 18; the net weight and the inertia
+    scale with them). 'exact' (beyond the paper)
+    rescales each step's change of the body velocity by the fluid and contact forces by
+    (particle volume / exact volume) and that of the angular velocity by (particle moment /
+    exact moment), keeping the gravity and body-force part as it is: the body then moves as one
+    of the exact volume, inertia and net weight (jsph.rigid.exact_inertia_velocities; the exact
+    values come with the case, Case.body_volume and Case.body_inertia).
     skin: neighbour-list skin in dp.
     """
 
@@ -138,6 +149,7 @@ class Numerics:
     projection_passes: int = 1
     shift_cap: float = 0.05
     wall_pressure: str = "zero_gradient"
+    body_inertia: str = "particles"
     skin: float = 0.6
     capacity_multiplier: float = 1.3
 
@@ -171,6 +183,7 @@ class Numerics:
         check_range("visc_maxiter", self.visc_maxiter, 1, 100000)
         check_choice("visc_precond", self.visc_precond, ("none", "jacobi"))
         check_choice("wall_pressure", self.wall_pressure, ("zero_gradient", "extrapolated"))
+        check_choice("body_inertia", self.body_inertia, ("particles", "exact"))
         check_choice("time_scheme", self.time_scheme, ("paper", "midpoint"))
         check_range("shift_cap", self.shift_cap, 0.0, 1.0)
         check_range("projection_passes", self.projection_passes, 1, 10)

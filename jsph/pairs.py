@@ -15,15 +15,48 @@ segment_sum, benchmarks/bench_bandwidth.py). Without ``width`` the pairs are jax
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
+import types
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax_md import partition, space
 
 from jsph import kernels
+
+
+def _import_space_and_partition():
+    """``jax_md.space`` and ``jax_md.partition`` without running ``jax_md/__init__.py``.
+
+    The package's ``__init__`` imports every jax-md module (nn with e3nn, energy, rigid_body),
+    which took 14 s on this 2-core CPU (``python -X importtime``) against 0.1 s for the two
+    modules jsph uses, in every process (the CLI, each test worker and subprocess). While they
+    load, a bare package module with jax-md's search path stands in for ``jax_md``; it is removed
+    afterwards, so a later ``import jax_md`` runs the real ``__init__`` and reuses the loaded
+    submodules. If jax-md is already imported it is used as it is."""
+    if "jax_md" in sys.modules:
+        from jax_md import partition, space
+
+        return space, partition
+    spec = importlib.util.find_spec("jax_md")
+    if spec is None or not spec.submodule_search_locations:
+        raise ImportError("jax-md is not installed (pip install jax-md)")
+    stand_in = types.ModuleType("jax_md")
+    stand_in.__path__ = list(spec.submodule_search_locations)
+    stand_in.__spec__ = spec
+    sys.modules["jax_md"] = stand_in
+    try:
+        from jax_md import partition, space
+    finally:
+        if sys.modules.get("jax_md") is stand_in:
+            del sys.modules["jax_md"]
+    return space, partition
+
+
+space, partition = _import_space_and_partition()
 
 
 class Pairs(eqx.Module):

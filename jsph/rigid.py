@@ -58,6 +58,29 @@ def rigid_body_velocities(positions, u, psi, body, n_bodies, centroid, displacem
     return u_t, omega, r_js
 
 
+def exact_inertia_velocities(positions, u, psi, body, n_bodies, centroid, displacement,
+                             body_u_old, body_omega_old, uniform_acc, dt, volume, inertia):
+    """Body velocities of eqs (9)-(10) as if the body had its shape's exact volume and moment of
+    inertia (beyond the paper; ``Numerics(body_inertia='exact')``).
+
+    Over a step the particles' velocity changes by the fluid and contact forces per unit mass
+    plus ``uniform_acc`` (N, 2) (body force and the reduced gravity (1 - 1/rho) g, which do not
+    depend on the volume). The part of the body's change that is not the volume-weighted mean of
+    ``uniform_acc`` dt is a force over the particle mass rho sum 1/psi, so it is rescaled by
+    (sum 1/psi) / ``volume``; the change of omega, a torque over rho sum |r|^2/psi, by
+    (sum |r|^2/psi) / ``inertia``. Returns (u_t, omega, lever arms r_js)."""
+    u_t, omega, r_js = rigid_body_velocities(positions, u, psi, body, n_bodies, centroid,
+                                             displacement)
+    vol = 1.0 / psi
+    v_part = body_sum(vol, body, n_bodies)
+    i_part = body_sum(vol * jnp.sum(r_js**2, axis=-1), body, n_bodies)
+    a_mean = body_sum(vol[:, None] * uniform_acc, body, n_bodies) / v_part[:, None]
+    kept = body_u_old + dt * a_mean
+    u_t = kept + (u_t - kept) * (v_part / volume)[:, None]
+    omega = body_omega_old + (omega - body_omega_old) * (i_part / inertia)
+    return u_t, omega, r_js
+
+
 def rigid_velocity(u_t, omega, r_js, body, n_bodies):
     """u_i = u_t + omega x r_is for each body particle (eq 11). (N, 2), garbage off bodies."""
     b = jnp.minimum(body, n_bodies - 1)

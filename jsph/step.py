@@ -321,6 +321,27 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)
         return p, grad_p, res, cg_its, A.overflow
 
+    exact_inertia = numerics.body_inertia == "exact" and nb > 0
+    if exact_inertia and (case.body_volume is None or case.body_inertia is None):
+        raise ValueError("body_inertia='exact' needs the exact body volumes and moments of "
+                         f"inertia (Case.body_volume, Case.body_inertia); case {case.name!r} "
+                         "has none")
+
+    def rigidity(positions, u, psi, centroid, state: State, uniform_acc, dt):
+        """Eqs (9)-(11) on the solid particles at ``positions``: (u, body u_t, body omega); with
+        ``body_inertia='exact'`` the body's change is rescaled to its shape's exact volume and
+        moment of inertia (rigid.exact_inertia_velocities; ``uniform_acc`` (N, 2) the body force
+        and reduced gravity per unit mass of the step)."""
+        if not exact_inertia:
+            return rigid.apply_rigidity(positions, u, psi, kind, body, nb, centroid,
+                                        displacement)
+        u_t, omega, r_js = rigid.exact_inertia_velocities(
+            positions, u, psi, body, nb, centroid, displacement, state.body_u, state.body_omega,
+            uniform_acc, dt, jnp.asarray(case.body_volume, psi.dtype),
+            jnp.asarray(case.body_inertia, psi.dtype))
+        u_rigid = rigid.rigid_velocity(u_t, omega, r_js, body, nb)
+        return jnp.where(is_solid[:, None], u_rigid, u), u_t, omega
+
     def contact_forces(pairs, params: Params):
         """Eq (27) between bodies plus the body-wall contact force, per unit volume (N, 2)."""
         own_c, oth_c = phases.body_colors(pairs, kind, body, h)
@@ -507,9 +528,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
         # --- eqs (9)-(11): rigidity constraint on the corrected velocity
         if nb:
-            u_new, bu_new, bo_new = rigid.apply_rigidity(
-                r_plus, u_new, psi, kind, body, nb, body_x_plus, displacement
-            )
+            g_acc = params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
+            u_new, bu_new, bo_new = rigidity(r_plus, u_new, psi, body_x_plus, state, g_acc, dt)
         # --- eq (26): r^{n+1} = r^n + (u^n + u^{n+1}) dt / 2 + dr^n (fluid)
         r_new = r + 0.5 * (u + u_new) * dt + dr_shift
         if nb:
@@ -577,6 +597,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         pw = (operators.rigid_pair_weight(pairs, is_solid, body)
               if nb and numerics.rigid_pairs == "exclude" else None)
         f_b = params.body_force + (1.0 - 1.0 / rho)[:, None] * params.gravity
+        g_acc = f_b  # the volume-independent part (body force, reduced gravity)
         a_contact = state.a_contact
         if nb:
             f_rep = contact_forces(pairs, params)
@@ -610,8 +631,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             u_new = jnp.where(active[:, None], u_new - dt * grad_q / rho[:, None], wall_u)
         # --- eqs (9)-(11): rigidity at the midpoint configuration
         if nb:
-            u_new, bu_new, bo_new = rigid.apply_rigidity(r_h, u_new, psi, kind, body, nb, bx_h,
-                                                         displacement)
+            u_new, bu_new, bo_new = rigidity(r_h, u_new, psi, bx_h, state, g_acc, dt)
         # --- eq (20) at r_h, bounded, with the Taylor correction of the shifted velocity
         dr_shift = operators.shifting_displacement(
             pairs, n, u_max, dt, numerics.zeta, is_fluid,

@@ -14,9 +14,10 @@ from jsph.phases import SOLID
 from jsph.step import make_rollout, make_stepper
 
 SMALL = {
-    "sdd": ["resolution=6", "height=8", "y0=5"],
+    "sdd": ["resolution=6", "height=8", "y0=5", "body_inertia=exact"],
     "ddd1": ["resolution=6", "height=10", "y_upper=7", "width=6"],
-    "ddd2": ["resolution=6", "height=10", "y_upper=7", "width=6"],
+    "ddd2": ["resolution=6", "height=10", "y_upper=7", "width=6", "time_scheme=midpoint",
+             "body_inertia=exact", "wall_repulsion=10"],
     "sdr": ["resolution=5", "re=10"],
     "sdm": ["resolution=5", "length=8", "re=10"],
     "sed": ["resolution=34", "height=8", "y0_fraction=0.6"],

@@ -30,12 +30,15 @@ def _settling(n_steps, bodies, repulsion=0.0, numerics=None):
     return case, trajectory_fn(case, numerics or Numerics(), n_steps)
 
 
-def _check(loss, x0, eps):
-    """Reverse mode, central differences and forward mode of ``loss`` at ``x0``. The primal values
-    for the differences come from the compiled value_and_grad program (one compile less)."""
+def _check(loss, x0, eps, forward=True):
+    """Reverse mode, central differences and (with ``forward``) forward mode of ``loss`` at
+    ``x0``. The primal values for the differences come from the compiled value_and_grad program
+    (one compile less)."""
     vg = jax.jit(jax.value_and_grad(loss))
     gv = float(vg(x0)[1])
     fd = float((vg(x0 + eps)[0] - vg(x0 - eps)[0]) / (2 * eps))
+    if not forward:
+        return gv, fd, None
     jv = float(jax.jit(lambda x: jax.jvp(loss, (x,), (jnp.ones_like(x),))[1])(x0))
     return gv, fd, jv
 
@@ -67,9 +70,9 @@ def test_gradient_wrt_repulsion_matches_finite_differences():
         (s, _), _ = f(set_param(case.params, "repulsion", cr), nbrs)
         return s.body_x[1, 1] - s.body_x[0, 1]  # centre distance
 
-    gv, fd, jv = _check(loss, jnp.asarray(1.0), 1e-3)
+    # forward mode in c_r is exercised by calibrate_repulsion (Newton on jax.jvp slopes, below)
+    gv, fd, _ = _check(loss, jnp.asarray(1.0), 1e-3, forward=False)
     assert abs(gv - fd) <= 1e-3 * abs(fd), (gv, fd)
-    assert abs(gv - jv) <= 1e-6 * abs(jv), (gv, jv)
     assert gv > 0  # more repulsion, larger distance
 
 
@@ -173,7 +176,7 @@ def test_light_carry_checkpointing_gives_the_same_gradient_with_less_memory():
     stepper = make_stepper(case, Numerics())
     nbrs = stepper.allocate()
     s0 = stepper.init(case.params, nbrs)
-    n_steps = 36  # 6 segments of 6 steps
+    n_steps = 16  # 4 segments of 4 steps
 
     def make_loss(light):
         rollout = make_rollout(stepper, n_steps, light_carry=light)

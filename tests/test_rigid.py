@@ -1,5 +1,7 @@
 """Rigid bodies: rigidity constraint (eqs 9-12), repulsion (eq 27), colour (eq 6), geometry errors."""
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -17,10 +19,12 @@ WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
 
 
 def _pairs(case, numerics=Numerics()):
+    """Stepper, initial state and pairs (built by one compiled program: op by op it is slow)."""
     st = make_stepper(case, numerics)
     s = st.init(case.params)
     nb = st.allocate(s)
-    return st, s, pair_geometry(s.r, nb.idx, st.displacement, st.h)
+    geometry = jax.jit(lambda r, idx: pair_geometry(r, idx, st.displacement, st.h))
+    return st, s, geometry(s.r, nb.idx)
 
 
 def test_segment_sum_matches_loop_many_bodies():
@@ -242,8 +246,9 @@ def test_wall_contact_keeps_a_settling_disc_out_of_the_bottom_and_enters_the_tim
     """A heavy disc (D 2.5) released 2 dp above the bottom wall: without the contact force it
     sinks into the wall layers within 40 steps (measured: surface 1.0 dp below the wall, a fluid
     particle pushed out of the domain); with c_w = 100 its surface stays at least 0.5 dp above
-    the wall (measured 0.58 dp). The contact acceleration of the last step bounds the next step (eq 18 force limit):
-    from a state whose a_contact is 1e4 the step is gamma sqrt(h / (a_buoyancy + 1e4))."""
+    the wall (measured 0.58 dp). The contact acceleration of the last step bounds the next
+    step (eq 18 force limit): from a state whose a_contact is 1e4 the step is
+    gamma sqrt(h / (a_buoyancy + 1e4))."""
     dp = 1 / 8
     case = build_box("wallc", 2.0, 2.0, dp, 39.1, WALLS, gravity=(0.0, -1.0),
                      bodies=({"shape": "disc", "center": (1.0, 0.5 + 2 * dp), "radius": 0.5,
@@ -266,3 +271,45 @@ def test_wall_contact_keeps_a_settling_disc_out_of_the_bottom_and_enters_the_tim
     _, d_stiff = run(100.0, eqx.tree_at(lambda s: s.a_contact, s0, jnp.asarray(1e4)))
     expect = Numerics().gamma * np.sqrt(st.h / ((1 - 1 / 2.5) + 1e4))
     np.testing.assert_allclose(float(d_stiff.dt[0]), expect, rtol=1e-12)
+
+
+@pytest.mark.parametrize("res", [6, 8, 11, 18])
+def test_exact_inertia_gives_the_body_its_shapes_mass_and_moment(res):
+    """Numerics(body_inertia='exact') at d/dp 6, 8, 11, 18: a disc's particle volume sum 1/psi
+    differs from pi r^2 (measured +4.8 %, +0.8 %, -2.6 %, -0.1 %), so a force F on the
+    particles accelerates the body by F / (rho sum 1/psi); the exact-inertia reduction turns
+    that into F / (rho pi r^2), and a torque T into T / (rho pi r^4 / 2), leaving the uniform
+    (gravity) part alone. Checked on the disc's own psi at each resolution."""
+    dp = 1.0 / res
+    case = build_box("vol", 2.0, 2.0, dp, 39.1, WALLS,
+                     bodies=({"shape": "disc", "center": (1.0, 1.0), "radius": 0.5, "V": 100.0,
+                              "D": 1.5},))
+    st, s, pairs = _pairs(case)
+    psi = jax.jit(operators.number_density, static_argnums=(1, 2))(pairs, case.n, st.h)
+    body = jnp.asarray(case.body)
+    on = np.asarray(case.body) == 0
+    v_part = float(np.sum(1.0 / np.asarray(psi)[on]))
+    v_exact, i_exact = math.pi / 4, math.pi / 32
+    assert v_exact == pytest.approx(case.body_volume[0]) and i_exact == pytest.approx(
+        case.body_inertia[0])
+    assert abs(v_part / v_exact - 1) > 1e-4  # the particle volume is not exact
+    centre = s.body_x
+    lever = np.asarray(s.r) - np.asarray(centre[0])
+    i_part = float(np.sum((lever**2).sum(1)[on] / np.asarray(psi)[on]))
+    dt, rho = 0.01, 1.5
+    force, torque, g_acc = np.array([0.3, -0.7]), 0.2, np.array([0.0, -1.0 / 3.0])
+    u_old, om_old = np.array([[0.1, -0.2]]), np.array([0.05])
+    # particle velocities after a step: old rigid motion + uniform part + force and torque over
+    # the particle mass and moment
+    du = dt * (g_acc + force / (rho * v_part))
+    dom = dt * torque / (rho * i_part)
+    u = (u_old[0] + du + rigid.perp(om_old[0] + dom, jnp.asarray(lever)))
+    u = jnp.where(jnp.asarray(on)[:, None], u, 0.0)
+    u_t, om, _ = rigid.exact_inertia_velocities(
+        s.r, u, psi, body, 1, centre, st.displacement, jnp.asarray(u_old), jnp.asarray(om_old),
+        jnp.broadcast_to(jnp.asarray(g_acc), s.r.shape), dt, jnp.asarray(case.body_volume),
+        jnp.asarray(case.body_inertia))
+    np.testing.assert_allclose(np.asarray(u_t[0]),
+                               u_old[0] + dt * (g_acc + force / (rho * v_exact)), rtol=1e-10)
+    np.testing.assert_allclose(float(om[0]), om_old[0] + dt * torque / (rho * i_exact),
+                               rtol=1e-10)

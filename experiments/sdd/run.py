@@ -2,6 +2,7 @@
 u_y(t), and the viscous time-step question (eq 18 applied to all particles vs the fluid only).
 
 Usage: python experiments/sdd/run.py [table|resolution|dt|implicit|all] [--res R]
+       python experiments/sdd/run.py exact_inertia --res R (Numerics(body_inertia='exact'))
        python experiments/sdd/run.py production --res 18 [--viscous-time implicit] [--resume]
 Writes experiments/sdd/results/*.csv and summary JSON files, then plot.py draws the figures.
 Runs in float64 on the CPU. Raw outputs go to experiments/sdd/runs/ (not committed).
@@ -77,7 +78,8 @@ def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, re
 
 def main(argv=None):
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=("table", "resolution", "dt", "implicit", "production", "all"))
+    p.add_argument("what", choices=("table", "resolution", "dt", "implicit", "production",
+                                    "exact_inertia", "all"))
     p.add_argument("--res", type=float, default=6.0,
                    help="d/dp for the Table 1 sweep and for 'production'")
     p.add_argument("--viscous-time", default="explicit", choices=("explicit", "implicit"),
@@ -88,6 +90,10 @@ def main(argv=None):
         tag = f"res{a.res:g}_whm_V100" + ("_implicit" if a.viscous_time == "implicit" else "")
         one_run(tag, a.res, 100, viscous_time=a.viscous_time, resume=a.resume,
                 checkpoint_every=4, quiet=False)
+        return 0
+    if a.what == "exact_inertia":  # body_inertia='exact' (beyond the paper) at d/dp --res
+        one_run(f"res{a.res:g}_whm_V100_exact_inertia", a.res, 100, body_inertia="exact",
+                resume=a.resume, checkpoint_every=4)
         return 0
     if a.what in ("implicit", "all"):  # the implicit viscous step at the resolution-study sizes
         for r in (6.0, 8.0):

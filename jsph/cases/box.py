@@ -37,6 +37,16 @@ def _body_contains(spec, pts, margin=0.0):
     return geometry.inside_ellipse(pts, c, spec["a"] + margin, spec["b"] + margin, spec["angle"])
 
 
+def shape_volume_and_inertia(spec):
+    """Exact area and polar moment of area about the centre of a body's shape: a disc pi r^2 and
+    pi r^4 / 2, an ellipse pi a b and pi a b (a^2 + b^2) / 4."""
+    if spec["shape"] == "disc":
+        r = spec["radius"]
+        return math.pi * r * r, 0.5 * math.pi * r**4
+    a, b = spec["a"], spec["b"]
+    return math.pi * a * b, 0.25 * math.pi * a * b * (a * a + b * b)
+
+
 def _extent(spec):
     c = np.asarray(spec["center"], dtype=float)
     if spec["shape"] == "disc":
@@ -176,4 +186,6 @@ def build_box(
         t_end=float(t_end),
         info=dict(info or {}) | {"sides": dict(sides), "wall_speed": wall_speed,
                                  "bodies": [dict(b) for b in bodies]},
+        body_volume=np.array([shape_volume_and_inertia(b)[0] for b in bodies], dtype=float),
+        body_inertia=np.array([shape_volume_and_inertia(b)[1] for b in bodies], dtype=float),
     )
