@@ -120,6 +120,9 @@ class Numerics:
     exact moment), keeping the gravity and body-force part as it is: the body then moves as one
     of the exact volume, inertia and net weight (jsph.rigid.exact_inertia_velocities; the exact
     values come with the case, Case.body_volume and Case.body_inertia).
+    Measured on SDD at d/dp 6 (experiments/sdd): u_y(30) -0.3643 against -0.3621 with
+    'particles' and -0.3565 in Table 1, i.e. further from the paper, so it is not the default
+    (the projection of the next step partly undoes a velocity change made after it).
     skin: neighbour-list skin in dp.
     """
 

@@ -212,6 +212,48 @@ def main():
                       f"{si['steps']} steps, u_y(3) = {us:.4f}, {100 * abs(us - ua) / abs(ua):.2f} % from "
                       "`all`. The difference between the first two rows is therefore the size of the "
                       "time step in the start-up transient, not an instability of the solid.", ""]
+    ex, _ = load("res6_whm_V100_exact_inertia")
+    base6 = next((r for r in rows if r["resolution"] == 6.0 and "uy30" in r), None)
+    if ex and "uy30" in ex and base6:
+        lines += ["## Exact body volume and inertia (`body_inertia=exact`, d/dp 6)", "",
+                  "`python experiments/sdd/run.py exact_inertia --res 6`: the disc's particle "
+                  "volume is 4.8 % above pi r^2 at d/dp 6 (moment +2.2 %); with "
+                  "`body_inertia=exact` the force-driven change of its velocity is rescaled to "
+                  "the exact area and moment (README, numerical choices).", "",
+                  "| d/dp 6, paper scheme | y(30) | u_y(30) | u_y vs Table 1 | steps | wall s |",
+                  "|---|---|---|---|---|---|"]
+        for lab, r in (("particle volume (paper)", base6), ("exact volume and inertia", ex)):
+            lines.append(f"| {lab} | {r['y30']:.4f} | {r['uy30']:.4f} | "
+                         f"{100 * (r['uy30'] - u_p) / abs(u_p):+.2f} % | {r['steps']} | "
+                         f"{r['wall_seconds']:.0f} |")
+        lines += [f"| paper Table 1 (d/dp 18) | {y_p} | {u_p} | | | |", "",
+                  "(negative: faster than the paper.) The rescaling moves u_y(30) away from "
+                  "Table 1, not towards it, so the particle volume is not what makes d/dp 6 "
+                  "settle fast, and `particles` stays the default. A likely reason: the "
+                  "rescaled body velocity no longer matches the divergence-free field the "
+                  "projection made, and the next pressure solve pushes part of the change "
+                  "back; a consistent version would scale the solid density inside the "
+                  "projection (not done). Wall times: the two runs are from different sessions "
+                  "and loads.", ""]
+    pj = os.path.join(RES, "res8_precision.json")
+    prec = json.load(open(pj)) if os.path.exists(pj) else None
+    if prec:
+        lines += ["## float32 against float64 (d/dp 8)", "",
+                  "`python experiments/sdd/precision.py --res 8`: the same run "
+                  "(`jsph run sdd --set resolution=8 --set count_cg=true`) in each precision; "
+                  "CG preconditioned by the aggregation multigrid (auto from 12k particles); "
+                  "wall times shared the cores with other jobs.", "",
+                  "| precision | particles | steps | y(30) | u_y(30) | CG its / step (mean, max) | "
+                  "largest CG residual |", "|---|---|---|---|---|---|---|"]
+        for k in ("float64", "float32"):
+            r = prec["runs"][k]
+            lines.append(f"| {k} | {r['n_particles']} | {r['steps']} | {r['y30']:.5f} | "
+                         f"{r['uy30']:.5f} | {r['cg_iterations_mean']:.2f}, "
+                         f"{r['cg_iterations_max']} | {r['cg_residual_max']:.2g} |")
+        lines += ["", f"float32 against float64: u_y(30) {100 * prec['uy30_float32_vs_float64']:+.3f} %"
+                  f", y(30) {100 * prec['y30_float32_vs_float64']:+.3f} %, CG iterations "
+                  f"{prec['cg_iterations_ratio']:.3f}x (issue 15 targets: within 0.3 %, at most "
+                  "1.3x).", ""]
     lines += open(os.path.join(HERE, "NOTES.md")).read().splitlines() if os.path.exists(
         os.path.join(HERE, "NOTES.md")) else []
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
@@ -241,6 +283,27 @@ def main():
         metrics.append(summary.relative_error(
             "y(t=30), d/dp=6, midpoint, extrapolated walls", mid["y30"], y_p, src,
             error_over_drop_height=abs(mid["y30"] - y_p) / drop, **common))
+    if ex and "uy30" in ex:
+        common = dict(resolution={"d_over_dp": ex["resolution"]}, n_particles=ex["n_particles"],
+                      scheme="paper scheme, body_inertia=exact (beyond the paper)",
+                      wall_seconds=ex["wall_seconds"])
+        metrics.append(summary.relative_error("u_y(t=30), d/dp=6, exact body volume and inertia",
+                                              ex["uy30"], u_p, src, **common))
+        metrics.append(summary.relative_error(
+            "y(t=30), d/dp=6, exact body volume and inertia", ex["y30"], y_p, src,
+            error_over_drop_height=abs(ex["y30"] - y_p) / drop, **common))
+    if prec:
+        r32 = prec["runs"]["float32"]
+        common = dict(resolution={"d_over_dp": prec["resolution_d_over_dp"]},
+                      n_particles=r32["n_particles"], precision_compared="float32 vs float64")
+        du = abs(prec["uy30_float32_vs_float64"])
+        metrics.append(summary.criterion("float32 u_y(t=30) against float64",
+                                         "|u_y32 / u_y64 - 1| below 0.003 (issue 15)", du,
+                                         bool(du < 3e-3), **common))
+        ratio = prec["cg_iterations_ratio"]
+        metrics.append(summary.criterion("float32 CG iterations against float64",
+                                         "mean iterations per step at most 1.3x (issue 15)",
+                                         ratio, bool(ratio <= 1.3), **common))
     if metrics:
         summary.write_summary(os.path.join(HERE, "summary.json"), "sdd", metrics,
                               precision="float64", device="cpu (2 cores)", wall_seconds=wall)
