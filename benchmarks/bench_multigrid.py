@@ -104,19 +104,21 @@ def _ppe_side_by_side(case, st, s, nbrs, numerics, reps):
     tol, maxiter = numerics.cg_tol, 20000
     out = {}
     for name in ("jacobi", "multigrid"):
-        def solve(pairs, w, b, r, name=name):
+        def system(pairs, w, r, name=name):
             A = ppe.assemble_ppe(pairs, w, active)
             M = (ppe.multigrid_preconditioner(A, grid, r) if name == "multigrid"
                  else ppe.jacobi_preconditioner(A))
+            return A, M
+
+        def solve_only(pairs, w, b, r, name=name):
+            A, M = system(pairs, w, r, name)
+            return ppe.solve_pressure(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
+
+        def solve(pairs, w, b, r, name=name):  # the timed solve plus its iteration count
+            A, M = system(pairs, w, r, name)
             p, res = ppe.solve_pressure(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
             k = ppe.count_cg_iterations(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
             return p, res, k
-
-        def solve_only(pairs, w, b, r, name=name):
-            A = ppe.assemble_ppe(pairs, w, active)
-            M = (ppe.multigrid_preconditioner(A, grid, r) if name == "multigrid"
-                 else ppe.jacobi_preconditioner(A))
-            return ppe.solve_pressure(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
 
         p, res, k = jax.jit(solve)(pairs, w, b, s.r)
         timed = jax.jit(solve_only)

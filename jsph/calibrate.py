@@ -19,6 +19,7 @@ import difflib
 import logging
 import math
 import time
+import types
 from typing import Callable, NamedTuple
 
 import equinox as eqx
@@ -29,7 +30,12 @@ import optax
 
 from jsph.case import Case, Params
 from jsph.config import Numerics, check_range
-from jsph.runner import SimulationError, frozen_diagnostics, solver_limit_message
+from jsph.runner import (
+    SimulationError,
+    frozen_diagnostics,
+    grown_neighbor_list,
+    solver_limit_message,
+)
 from jsph.step import Diagnostics, State, Stepper, make_rollout, make_stepper, safe_norm
 
 log = logging.getLogger("jsph")
@@ -87,26 +93,13 @@ def check_flags(flags, numerics: Numerics, where: str) -> bool:
     if ok < 1:
         raise SimulationError(f"the trajectory diverged {where} (non-finite values or particles "
                               "leaving the domain): its gradient would be meaningless")
-    msgs = []
-    if not cg <= 100 * numerics.cg_tol:
-        msgs.append(f"CG residual {cg:.3g} above tolerance {numerics.cg_tol:.3g} (cg_maxiter "
-                    f"{numerics.cg_maxiter})")
-    if not visc <= 100 * numerics.visc_tol:
-        msgs.append(f"implicit viscous residual {visc:.3g} above tolerance "
-                    f"{numerics.visc_tol:.3g} (visc_maxiter {numerics.visc_maxiter})")
-    if msgs:
-        raise SimulationError("unconverged solve " + where + ": " + "; ".join(msgs)
+    # the runner's rule, on the largest residuals of the trajectory
+    largest = types.SimpleNamespace(cg_residual=np.array([cg]), visc_residual=np.array([visc]))
+    msg = solver_limit_message(largest, np.array([True]), numerics, where)
+    if msg:
+        raise SimulationError("unconverged solve: " + msg
                               + "; raise cg_maxiter / visc_maxiter or loosen the tolerance")
     return False
-
-
-def _more_capacity(stepper: Stepper, nbrs, state, n):
-    """A neighbour list at ``state`` (None: the case's start) with at least 30 % more slots."""
-    cap = int(nbrs.idx.shape[1])
-    new = stepper.allocate(state)
-    if int(new.idx.shape[1]) <= cap:
-        new = stepper.allocate(state, max(1, int(0.3 * cap / n)))
-    return new
 
 
 def checked_neighbors(stepper: Stepper, f: Callable, params: Params, nbrs,
@@ -116,13 +109,12 @@ def checked_neighbors(stepper: Stepper, f: Callable, params: Params, nbrs,
     most ``max_reallocations`` times). Raises :class:`SimulationError` when the trajectory
     diverged, a solve did not converge, or the list still overflows."""
     run = jax.jit(lambda p, nb: trajectory_flags(f(p, nb)[1]))
-    n = int(nbrs.idx.shape[0])
     for _ in range(max_reallocations + 1):
         if not check_flags(run(params, nbrs), stepper.numerics, "in the trajectory"):
             return nbrs
         log.warning("neighbour list overflow in the trajectory (capacity %d): reallocating",
                     int(nbrs.idx.shape[1]))
-        nbrs = _more_capacity(stepper, nbrs, None, n)
+        nbrs = grown_neighbor_list(stepper, nbrs, None)
     raise SimulationError(f"the neighbour list still overflows after {max_reallocations} "
                           "reallocations")
 
@@ -335,7 +327,7 @@ def calibrate_repulsion(
     if method != "newton":
         flags_of = jax.jit(lambda c, s, nb, p: f(c, s, nb, p)[1])
         if check_flags(flags_of(c0, state, nbrs, params), num, f"at c_r = {c0:.4g}"):
-            nbrs = _more_capacity(stepper, nbrs, state, case.n)
+            nbrs = grown_neighbor_list(stepper, nbrs, state)
 
         def loss(c):
             return ((f(c, state, nbrs, params)[0] - target_gap) / target_gap) ** 2
@@ -371,7 +363,7 @@ def calibrate_repulsion(
                 raise SimulationError("the neighbour list still overflows after 4 reallocations")
             log.warning("calibrate_repulsion: neighbour list overflow (capacity %d): "
                         "reallocating and redoing the step", int(nbrs.idx.shape[1]))
-            nbrs = _more_capacity(stepper, nbrs, state, case.n)
+            nbrs = grown_neighbor_list(stepper, nbrs, state)
             reallocations += 1
             continue
         gap, slope = float(gap), float(slope)

@@ -102,6 +102,16 @@ def solver_limit_message(diag, ran, numerics: Numerics, where: str) -> str:
     return "; ".join(parts)
 
 
+def grown_neighbor_list(stepper, nbrs, state):
+    """After an overflow of ``nbrs``: a list allocated at ``state`` (None: the case's start), with
+    at least 30 % more slots per particle than ``nbrs`` when a plain allocation is no larger."""
+    cap, n = int(nbrs.idx.shape[1]), int(nbrs.idx.shape[0])
+    new = stepper.allocate(state)
+    if int(new.idx.shape[1]) <= cap:
+        new = stepper.allocate(state, max(1, int(0.3 * cap / n)))
+    return new
+
+
 def frozen_diagnostics(state: State) -> Diagnostics:
     """Diagnostics of a skipped step (t >= t_end): dt = 0 marks it; body fields repeat the state."""
     z = jnp.zeros((), state.t.dtype)
@@ -217,13 +227,9 @@ def run_case(
             (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end)
             diag = jax.device_get(diag)
             if np.any(diag.overflow):
-                cap = int(nbrs.idx.shape[1])
-                extra = max(1, int(0.3 * cap / case.n))
                 log.warning("neighbour list overflow at t = %.6g (capacity %d): reallocating and "
-                            "redoing the chunk", float(state.t), cap)
-                nbrs = stepper.allocate(state)
-                if int(nbrs.idx.shape[1]) <= cap:
-                    nbrs = stepper.allocate(state, extra)
+                            "redoing the chunk", float(state.t), int(nbrs.idx.shape[1]))
+                nbrs = grown_neighbor_list(stepper, nbrs, state)
                 log.warning("new neighbour capacity %d", int(nbrs.idx.shape[1]))
                 continue
             ran = diag.dt > 0
