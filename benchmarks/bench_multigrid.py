@@ -114,7 +114,7 @@ def _ppe_side_by_side(case, st, s, nbrs, numerics, reps):
             A, M = system(pairs, w, r, name)
             return ppe.solve_pressure(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
 
-        def solve(pairs, w, b, r, name=name):  # the timed solve plus its iteration count
+        def solve(pairs, w, b, r, name=name):  # solve_only plus its iteration count (untimed)
             A, M = system(pairs, w, r, name)
             p, res = ppe.solve_pressure(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
             k = ppe.count_cg_iterations(A, b, jnp.zeros_like(b), tol, maxiter, M=M)
