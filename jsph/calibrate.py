@@ -36,7 +36,17 @@ from jsph.runner import (
     grown_neighbor_list,
     solver_limit_message,
 )
-from jsph.step import Diagnostics, State, Stepper, make_rollout, make_stepper, safe_norm
+from jsph.step import (
+    CaseArrays,
+    Diagnostics,
+    State,
+    Stepper,
+    case_arrays,
+    make_rollout,
+    make_stepper,
+    program_key,
+    safe_norm,
+)
 
 log = logging.getLogger("jsph")
 
@@ -548,7 +558,8 @@ def _jit(fn, sharding):
 
 def make_batched_advance(stepper: Stepper, n_steps: int, t_stop: float, step_stop: int,
                          sharding=None):
-    """jit-compiled ``advance(states, nbrs, params) -> ((states, nbrs), diag)`` of a batch.
+    """jit-compiled ``advance(states, nbrs, params, arrays) -> ((states, nbrs), diag)`` of a
+    batch; ``arrays`` the members' :class:`jsph.step.CaseArrays` (each member its own geometry).
 
     Every argument has a leading batch axis B; each member runs ``n_steps`` steps of ``lax.scan``
     and is frozen (its step skipped, dt = 0 in the diagnostics) once its time reaches ``t_stop``
@@ -558,14 +569,15 @@ def make_batched_advance(stepper: Stepper, n_steps: int, t_stop: float, step_sto
     the batch is split across devices.
     """
 
-    def one(carry, params):
+    def one(carry, params, arrays):
         state = carry[0]
         go = (state.t < t_stop) & (state.step < step_stop)
-        return jax.lax.cond(go, lambda c: stepper.step(c, params),
+        return jax.lax.cond(go, lambda c: stepper.bind(arrays).step(c, params),
                             lambda c: (c, frozen_diagnostics(c[0])), carry)
 
-    def member(state, nbrs, params):
-        return jax.lax.scan(lambda c, _: one(c, params), (state, nbrs), None, length=n_steps)
+    def member(state, nbrs, params, arrays):
+        return jax.lax.scan(lambda c, _: one(c, params, arrays), (state, nbrs), None,
+                            length=n_steps)
 
     return _jit(jax.vmap(member, axis_name=BATCH_AXIS), sharding)
 
@@ -599,6 +611,24 @@ def _reallocate(stepper: Stepper, states, capacity: int, n: int, shift):
     if int(big.idx.shape[1]) <= capacity:
         big = stepper.allocate(members[k], max(1, int(0.3 * capacity / n)))
     return _batched_list(big, [nb.reference_position for nb in lists], shift)
+
+
+def stack_case_arrays(case: Case, cases) -> CaseArrays:
+    """The :class:`jsph.step.CaseArrays` of ``cases`` stacked along a leading batch axis, after
+    checking that each can share ``case``'s compiled step (equal :func:`jsph.step.program_key`:
+    particle count, box, spacing, bodies, particle extent)."""
+    key = program_key(case)
+    for b, c in enumerate(cases):
+        other = program_key(c)
+        if other != key:
+            names = ("n_particles", "n_bodies", "box", "periodic", "dp", "extent_lo", "extent_hi",
+                     "no_body_volume", "no_body_inertia", "kind_dtype", "body_dtype")
+            diff = [f"{n} {o!r} (case {key[i]!r})" for i, (n, o) in enumerate(zip(names, other))
+                    if o != key[i]]
+            raise ValueError(f"geometry member {b} ({c.name!r}) cannot share the program of "
+                             f"case {case.name!r}: " + "; ".join(diff))
+    members = [case_arrays(c) for c in cases]
+    return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *members)
 
 
 class SweepResult(NamedTuple):
@@ -638,10 +668,15 @@ def run_sweep(
     resume: SweepResult | None = None,
     on_checkpoint: Callable | None = None,
     checkpoint_every: int = 4,
+    cases=None,
 ) -> SweepResult:
     """Advance a batch of parameter sets of one case as a single vmap-batched computation.
 
     params: Params with a leading batch axis B (:func:`batch_params`, :func:`stack_params`).
+    cases (optional): B cases of ``case``'s shapes (:func:`stack_case_arrays` checks them), one
+    geometry per member (initial positions, velocities, kinds, body ids, wall velocities), so a
+    sweep can vary the geometry too (a body's start position, a wall's speed); default: every
+    member runs ``case``.
     Stops when every member has reached ``t_end`` or taken ``n_steps`` steps (at least one of the
     two must be given). common_dt: all members advance with one common time step, the smallest
     eq-(18) step of the batch (:func:`common_dt_reduce`); False: each member keeps its own
@@ -682,24 +717,43 @@ def run_sweep(
     step_stop = 2**31 - 1 if n_steps is None else int(n_steps)
 
     stepper = make_stepper(case, numerics, dt_reduce=common_dt_reduce if common_dt else None)
-    nbrs0 = stepper.allocate()  # the initial positions are the same for every member
+    if cases is not None and len(cases) != n_batch:
+        raise ValueError(f"{len(cases)} geometry members (cases) for a batch of {n_batch}")
+    geometry = (stack_case_arrays(case, cases) if cases is not None else
+                jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (n_batch,) + x.shape),
+                                       stepper.arrays))
     shift = stepper.numerics.skin * case.dp
-    first = nbrs0
-    if initial_capacity is not None:  # only the stepping starts from the truncated list
-        first = dataclasses.replace(nbrs0, idx=nbrs0.idx[:, :initial_capacity],
-                                    max_occupancy=int(initial_capacity))
-    nbrs = _batched_list(first, [nbrs0.reference_position] * n_batch,
-                         shift if initial_capacity is not None else 0.0)
+    if cases is None:
+        nbrs0 = stepper.allocate()  # the initial positions are the same for every member
+        first = nbrs0
+        if initial_capacity is not None:  # only the stepping starts from the truncated list
+            first = dataclasses.replace(nbrs0, idx=nbrs0.idx[:, :initial_capacity],
+                                        max_occupancy=int(initial_capacity))
+        nbrs = _batched_list(first, [nbrs0.reference_position] * n_batch,
+                             shift if initial_capacity is not None else 0.0)
+    else:  # a list per member at its own start; the largest, rebuilt by each at its first update
+        lists = [stepper.bind(_member(geometry, b)).allocate() for b in range(n_batch)]
+        nbrs0 = lists[int(np.argmax([int(nb.idx.shape[1]) for nb in lists]))]
+        if initial_capacity is not None:
+            nbrs0 = dataclasses.replace(nbrs0, idx=nbrs0.idx[:, :initial_capacity],
+                                        max_occupancy=int(initial_capacity))
+        nbrs = _batched_list(nbrs0, [nb.reference_position for nb in lists], shift)
     place = (lambda x: x) if sharding is None else (lambda x: jax.device_put(x, sharding))
     params = place(params)
+    geometry = place(geometry)
     nbrs = place(nbrs)
     # the list is an argument, not a closed-over constant (XLA would constant-fold through it)
     check_range("checkpoint_every", checkpoint_every, 1, 10**7)
     chunks, redo, reallocations, wall_before = [], 0, 0, 0.0
     if resume is None:
-        init = _jit(jax.vmap(stepper.init), sharding)
-        states = init(params, place(_batched_list(nbrs0, [nbrs0.reference_position] * n_batch,
-                                                  0.0)))
+        if cases is None:
+            init = _jit(jax.vmap(stepper.init), sharding)
+            states = init(params, place(_batched_list(nbrs0, [nbrs0.reference_position] * n_batch,
+                                                      0.0)))
+        else:  # each member's start from its own list (one compiled init, arrays as argument)
+            members = [stepper.init(_member(params, b), lists[b],
+                                    arrays_in=_member(geometry, b)) for b in range(n_batch)]
+            states = place(jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *members))
         initial = jax.device_get(states)
     else:
         if int(np.shape(resume.states.t)[0]) != n_batch:
@@ -719,7 +773,7 @@ def run_sweep(
     try:
         while not np.all((t_now >= t_stop) | (step_now >= step_stop)):
             t_chunk = time.perf_counter()
-            (new_states, new_nbrs), diag = advance(states, nbrs, params)
+            (new_states, new_nbrs), diag = advance(states, nbrs, params, geometry)
             diag = jax.device_get(diag)
             ran = diag.dt != 0  # frozen steps have dt = 0 exactly; a NaN step counts as run
             bad = (~diag.finite | (diag.n_escaped > 0)) & ran

@@ -136,6 +136,11 @@ class Numerics:
     'particles' and -0.3565 in Table 1, i.e. further from the paper, so it is not the default
     (the projection of the next step partly undoes a velocity change made after it).
     skin: neighbour-list skin in dp.
+    row_slack: slots of a row of the step's pair layout, as a fraction of the neighbour list's
+    slots per particle times the area ratio (3h / (3h + skin))^2 of the support in the list
+    radius (jsph.pairs.support_capacity). 1.1 gives rows of about 1.6 x the mean and 1.4 x the
+    largest in-support count at the start of SDD; a row that overflows makes the host reallocate
+    a larger list (and wider rows) and redo the chunk.
     """
 
     h_factor: float = 1.33
@@ -167,6 +172,7 @@ class Numerics:
     body_inertia: str = "particles"
     skin: float = 0.6
     capacity_multiplier: float = 1.3
+    row_slack: float = 1.1
 
     def preconditioner(self, n_particles: int) -> str:
         """The CG preconditioner used for a case of ``n_particles`` ('auto' resolved)."""
@@ -209,6 +215,7 @@ class Numerics:
                              " viscous step")
         check_range("skin", self.skin, 0.0, 3.0, low_open=True)
         check_range("capacity_multiplier", self.capacity_multiplier, 1.0, 10.0)
+        check_range("row_slack", self.row_slack, 0.5, 2.0)
 
 
 PAPER_SCHEME = {"time_scheme": "paper", "wall_pressure": "zero_gradient"}

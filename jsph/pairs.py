@@ -15,10 +15,13 @@ segment_sum, benchmarks/bench_bandwidth.py). Without ``width`` the pairs are jax
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import importlib.util
 import math
 import sys
 import types
+from typing import Callable, NamedTuple
 
 import equinox as eqx
 import jax
@@ -92,38 +95,85 @@ class Pairs(eqx.Module):
         return self.dw / self.r
 
 
+def _box_key(box) -> tuple:
+    return tuple(float(b) for b in np.asarray(box, dtype=np.float64).ravel())
+
+
 def make_space(box, periodic):
     """Displacement and shift functions on a box, periodic in every direction.
 
     Non-periodic directions are made non-wrapping by the caller, who pads the box there by more
-    than the neighbour cutoff, so the minimum image never crosses a wall.
+    than the neighbour cutoff, so the minimum image never crosses a wall. Equal boxes get the
+    same function objects (see :func:`make_neighbor_fns`).
     """
     del periodic  # padding handles the walled directions
+    return _space(_box_key(box), jax.config.jax_enable_x64)
+
+
+@functools.lru_cache(maxsize=64)
+def _space(box: tuple, x64: bool):
+    del x64  # part of the key only: the box array takes the default float dtype
     return space.periodic(jnp.asarray(box))
 
 
-def make_neighbor_fns(displacement, box, cutoff, skin, capacity_multiplier=1.3):
+class NeighborFns(NamedTuple):
+    """``allocate(position, extra_capacity=0)`` on the host and ``update(position, nbrs)`` inside
+    jit, as jax-md's, with the list's cell-list functions shared by every list of equal box,
+    cell size and capacity multiplier."""
+
+    allocate: Callable
+    update: Callable
+
+
+def make_neighbor_fns(displacement, box, cutoff, skin, capacity_multiplier=1.3) -> NeighborFns:
     """jax-md sparse neighbour-list functions (allocate on the host, update inside jit).
 
     The list holds pairs closer than ``cutoff + skin`` and is rebuilt by ``update`` only when some
-    particle moved more than ``skin / 2`` since the last rebuild.
+    particle moved more than ``skin / 2`` since the last rebuild. Equal arguments give the same
+    functions, and every allocated list carries the same (cached) cell-list functions: their
+    identity is static pytree data of the list, so without this each new allocation (a second
+    run of a case, another case of equal shapes) would retrace and recompile a jitted step that
+    takes the list as an argument.
     """
-    return partition.neighbor_list(
+    return _neighbor_fns(displacement, _box_key(box), float(cutoff), float(skin),
+                         float(capacity_multiplier))
+
+
+@functools.lru_cache(maxsize=64)
+def _neighbor_fns(displacement, box: tuple, cutoff: float, skin: float, multiplier: float):
+    fns = partition.neighbor_list(
         displacement,
         np.asarray(box, dtype=np.float64),
-        r_cutoff=float(cutoff),
-        dr_threshold=float(skin),
-        capacity_multiplier=capacity_multiplier,
+        r_cutoff=cutoff,
+        dr_threshold=skin,
+        capacity_multiplier=multiplier,
         format=partition.Sparse,
     )
 
+    def allocate(position, extra_capacity: int = 0, **kwargs):
+        nbrs = fns.allocate(position, extra_capacity=extra_capacity, **kwargs)
+        if nbrs.cell_list_fn is not None:  # jax-md makes a new one per allocation
+            shared = _cell_list_fns(box, float(nbrs.cell_size), multiplier)
+            nbrs = dataclasses.replace(nbrs, cell_list_fn=shared)
+        return nbrs
 
-def support_capacity(max_occupancy: int, h, skin) -> int:
+    return NeighborFns(allocate=allocate, update=fns.update)
+
+
+@functools.lru_cache(maxsize=64)
+def _cell_list_fns(box: tuple, cell_size: float, multiplier: float):
+    """jax-md's cell-list functions as its neighbour list builds them (box, cell size = the list
+    radius, capacity multiplier), one object per distinct argument set."""
+    return partition.cell_list(np.asarray(box, dtype=np.float64), cell_size, multiplier)
+
+
+def support_capacity(max_occupancy: int, h, skin, slack: float = 1.1) -> int:
     """Static size of the compacted in-support pair buffer for a neighbour list of
-    ``max_occupancy`` slots: the area ratio (3h)^2 / (3h + skin)^2 of the slots, plus 10 %."""
+    ``max_occupancy`` slots: the area ratio (3h)^2 / (3h + skin)^2 of the slots, times ``slack``
+    (``Numerics.row_slack``; 1.1: plus 10 %)."""
     cut = 3.0 * h
     frac = (cut / (cut + skin)) ** 2
-    return int(max_occupancy * min(1.0, 1.1 * frac)) + 1
+    return int(max_occupancy * min(1.0, slack * frac)) + 1
 
 
 def row_width(capacity: int, n: int) -> int:

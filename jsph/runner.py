@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
 import json
 import logging
 import os
@@ -22,7 +21,7 @@ import numpy as np
 from jsph import io
 from jsph.case import Case, Params
 from jsph.config import Numerics
-from jsph.step import Diagnostics, State, make_stepper
+from jsph.step import Diagnostics, State, case_arrays, make_stepper, program_key
 
 log = logging.getLogger("jsph")
 
@@ -32,22 +31,25 @@ class SimulationError(RuntimeError):
 
 
 def make_advance(stepper, n_steps: int):
-    """jit-compiled ``advance(state, nbrs, params, t_end)``: n_steps steps, frozen once t >= t_end."""
+    """jit-compiled ``advance(state, nbrs, params, t_end, arrays)``: n_steps steps, frozen once
+    t >= t_end. The case's :class:`~jsph.step.CaseArrays` are an argument (``stepper.bind``), not
+    constants of the program, so it serves every case of equal shapes and compiles in a time
+    that does not grow with the arrays' contents."""
 
-    def one(carry, params, t_end):
+    def one(carry, params, t_end, arrays):
         state, _ = carry
 
         def do(c):
-            return stepper.step(c, params)
+            return stepper.bind(arrays).step(c, params)
 
         def skip(c):
             return c, frozen_diagnostics(c[0])
 
         return jax.lax.cond(state.t < t_end, do, skip, carry)
 
-    def advance(state, nbrs, params, t_end):
+    def advance(state, nbrs, params, t_end, arrays):
         def f(carry, _):
-            return one(carry, params, t_end)
+            return one(carry, params, t_end, arrays)
 
         return jax.lax.scan(f, (state, nbrs), None, length=n_steps)
 
@@ -55,35 +57,64 @@ def make_advance(stepper, n_steps: int):
 
 
 class _CaseKey:
-    """Hashable stand-in for a Case: equal when every array and static field is equal (the step
-    functions close over them as constants, so that is what decides whether a compiled program
-    can be reused)."""
+    """Hashable stand-in for a Case: equal when :func:`jsph.step.program_key` is (equal shapes,
+    box, spacing, ...), which is what decides whether a compiled program can be reused; the
+    particle arrays are arguments of the program, not part of the key."""
 
     def __init__(self, case: Case):
         self.case = case
-        hsh = hashlib.sha256()
-        for name in ("positions", "velocities", "kind", "body", "wall_velocity", "box"):
-            a = np.ascontiguousarray(getattr(case, name))
-            hsh.update(f"{name}{a.dtype}{a.shape}".encode())
-            hsh.update(a.tobytes())
-        hsh.update(repr((case.name, tuple(case.periodic), float(case.dp), int(case.n_bodies))
-                        ).encode())
-        self.digest = hsh.hexdigest()
+        self.key = program_key(case)
 
     def __hash__(self):
-        return hash(self.digest)
+        return hash(self.key)
 
     def __eq__(self, other):
-        return isinstance(other, _CaseKey) and other.digest == self.digest
+        return isinstance(other, _CaseKey) and other.key == self.key
+
+
+class _Program:
+    """A cached stepper and compiled chunk, with the static neighbour-list sizes (slots, cell-list
+    capacity) of the last list it ran with: a new case's list is padded up to them when it is
+    smaller (:func:`padded_neighbor_list`), so that it runs in the same compiled program."""
+
+    def __init__(self, stepper, advance):
+        self.stepper, self.advance = stepper, advance
+        self.sizes = None
+
+    def fit(self, nbrs):
+        """``nbrs`` padded to the sizes this program last ran with, where it is not larger."""
+        if self.sizes is not None:
+            nbrs = padded_neighbor_list(nbrs, *self.sizes)
+        return nbrs
+
+    def ran_with(self, nbrs):
+        self.sizes = (int(nbrs.idx.shape[1]), nbrs.cell_list_capacity)
+
+
+def padded_neighbor_list(nbrs, slots: int, cell_capacity):
+    """``nbrs`` with room for ``slots`` pairs (padding pairs hold the padding index N) and a cell
+    list capacity of at least ``cell_capacity``; unchanged where it already has more slots. The
+    padded list holds the same pairs, so the step's results do not change."""
+    have = int(nbrs.idx.shape[1])
+    if slots <= have:
+        return nbrs
+    n = int(nbrs.reference_position.shape[0])
+    idx = jnp.pad(nbrs.idx, ((0, 0), (0, slots - have)), constant_values=n)
+    cells = nbrs.cell_list_capacity
+    if cells is not None and cell_capacity is not None:
+        cells = max(int(cells), int(cell_capacity))
+    return dataclasses.replace(nbrs, idx=idx, max_occupancy=slots, cell_list_capacity=cells)
 
 
 @functools.lru_cache(maxsize=4)
-def _stepper_and_advance(key: _CaseKey, numerics: Numerics, steps_per_chunk: int):
-    """The stepper and compiled chunk of the last few (case, numerics, chunk) combinations, so a
-    second ``run_case`` of the same problem in one process (a notebook re-run, a resume, a loop
-    over output folders) reuses the compiled program instead of tracing and compiling it again."""
+def _program(key: _CaseKey, numerics: Numerics, steps_per_chunk: int) -> _Program:
+    """The stepper and compiled chunk of the last few (case shape, numerics, chunk) combinations,
+    so a second ``run_case`` of the same problem, or of another of equal shapes, in one process
+    (a notebook re-run, a resume, a loop over output folders or geometries) reuses the compiled
+    program instead of tracing and compiling it again. The stepper is that of the first case
+    with the key: pass each case's own arrays (``case_arrays``) to its init and chunks."""
     stepper = make_stepper(key.case, numerics)
-    return stepper, make_advance(stepper, steps_per_chunk)
+    return _Program(stepper, make_advance(stepper, steps_per_chunk))
 
 
 def solver_limit_message(diag, ran, numerics: Numerics, where: str) -> str:
@@ -183,7 +214,9 @@ def run_case(
     config.setdefault("t_end", t_end)
     config.setdefault("precision", "float64" if jax.config.jax_enable_x64 else "float32")
 
-    stepper, advance = _stepper_and_advance(_CaseKey(case), numerics, int(steps_per_chunk))
+    program = _program(_CaseKey(case), numerics, int(steps_per_chunk))
+    stepper, advance = program.stepper, program.advance
+    arrays = case_arrays(case)
 
     if resume and os.path.exists(ckpt) and os.path.exists(h5):
         arr = io.load_checkpoint(ckpt)
@@ -201,8 +234,8 @@ def run_case(
     else:
         if resume:
             log.warning("--resume given but no checkpoint in %s; starting fresh", out_dir)
-        state = stepper.init(params)
-        nbrs = stepper.allocate(state)
+        state = stepper.init(params, arrays_in=arrays)
+        nbrs = program.fit(stepper.allocate(state))
         if initial_capacity is not None:
             # a stale reference position forces the first update to rebuild into the small list
             nbrs = dataclasses.replace(nbrs, idx=nbrs.idx[:, :initial_capacity],
@@ -224,7 +257,8 @@ def run_case(
             if max_steps is not None and int(state.step) >= max_steps:
                 break
             t_chunk = time.perf_counter()
-            (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end)
+            program.ran_with(nbrs)
+            (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, arrays)
             diag = jax.device_get(diag)
             if np.any(diag.overflow):
                 log.warning("neighbour list overflow at t = %.6g (capacity %d): reallocating and "

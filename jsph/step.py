@@ -3,6 +3,10 @@
 Contract: ``make_stepper(case, numerics)`` returns a :class:`Stepper` with pure ``init`` and ``step``
 functions; ``step((state, nbrs), params) -> ((state, nbrs), diag)`` is one time step, suitable for
 ``lax.scan``. State is a pytree; the neighbour list is allocated on the host and only updated here.
+The case's particle arrays (:class:`CaseArrays`) are a pytree too: ``stepper.bind(arrays)`` is the
+same stepper reading them from ``arrays``, so that a jitted program can take them as an argument
+instead of holding them as constants (``jsph.runner`` does; one program then serves every case of
+equal shapes).
 """
 
 from __future__ import annotations
@@ -121,12 +125,71 @@ class Diagnostics(eqx.Module):
     body_omega: jax.Array
 
 
+class CaseArrays(eqx.Module):
+    """The per-particle arrays of a :class:`~jsph.case.Case` that the step reads, as a pytree.
+
+    positions, velocities, wall_velocity, wall_normal (N, 2); kind, body (N,) int;
+    body_reference (B, 2) one particle of each body (fixes the periodic image of its centroid);
+    body_volume, body_inertia (B,) the exact shape values (zeros when the case has none)."""
+
+    positions: jax.Array
+    velocities: jax.Array
+    kind: jax.Array
+    body: jax.Array
+    wall_velocity: jax.Array
+    wall_normal: jax.Array
+    body_reference: jax.Array
+    body_volume: jax.Array
+    body_inertia: jax.Array
+
+
+def case_arrays(case: Case) -> CaseArrays:
+    """The :class:`CaseArrays` of ``case`` (host computation of the wall normals and body reference
+    particles; floats in the default JAX float dtype)."""
+    nb = case.n_bodies
+    ref = (np.stack([case.positions[case.body == b][0] for b in range(nb)]) if nb
+           else np.zeros((0, 2)))
+    zeros = np.zeros(nb)
+    f = lambda x: jnp.asarray(np.asarray(x, float), jnp.result_type(float))  # noqa: E731
+    return CaseArrays(
+        positions=f(case.positions), velocities=f(case.velocities),
+        kind=jnp.asarray(case.kind), body=jnp.asarray(case.body),
+        wall_velocity=f(case.wall_velocity),
+        wall_normal=f(geometry_mod.box_wall_normals(case.positions, case.kind, case.box,
+                                                    case.periodic)),
+        body_reference=f(ref),
+        body_volume=f(zeros if case.body_volume is None else case.body_volume),
+        body_inertia=f(zeros if case.body_inertia is None else case.body_inertia))
+
+
+def shift_bodies(positions, body, n_bodies: int, body_shift):
+    """``positions`` with every body's particles moved by ``body_shift`` (B, 2); None: unmoved."""
+    if body_shift is None:
+        return positions
+    shift = jnp.asarray(body_shift, positions.dtype)
+    bsafe = jnp.minimum(body, n_bodies - 1)
+    return positions + jnp.where((body < n_bodies)[:, None], shift[bsafe], 0.0)
+
+
+def program_key(case: Case) -> tuple:
+    """What of ``case`` the compiled step depends on besides its :class:`CaseArrays`: shapes,
+    dtypes, box, periodicity, spacing, body count, the extent of the particles (the multigrid's
+    grid) and whether exact body shapes are given. Cases with equal keys share one program."""
+    lo = np.round(np.asarray(case.positions).min(axis=0), 12)
+    hi = np.round(np.asarray(case.positions).max(axis=0), 12)
+    return (case.n, int(case.n_bodies), tuple(np.asarray(case.box, float).tolist()),
+            tuple(bool(p) for p in case.periodic), float(case.dp), tuple(lo.tolist()),
+            tuple(hi.tolist()), case.body_volume is None, case.body_inertia is None,
+            str(np.asarray(case.kind).dtype), str(np.asarray(case.body).dtype))
+
+
 @dataclasses.dataclass(frozen=True)
 class Stepper:
     """Pure functions of one case: ``init(params) -> State``, ``step(carry, params)``,
     ``allocate(state, extra_capacity=0) -> nbrs`` (host only; extra slots per particle),
     ``rebuild(nbrs_like, reference_position, error) -> nbrs`` (jittable; see
-    :func:`make_rollout`)."""
+    :func:`make_rollout`); ``arrays`` the :class:`CaseArrays` it reads and ``bind(arrays)`` the
+    same stepper reading others of equal shapes (traced ones inside ``jit``)."""
 
     init: Callable
     step: Callable
@@ -136,17 +199,23 @@ class Stepper:
     numerics: Numerics
     h: float
     rebuild: Callable | None = None
+    arrays: CaseArrays | None = None
+    bind: Callable | None = None
+    initial_state: Callable | None = None
 
 
-def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callable | None = None
-                 ) -> Stepper:
-    """Build the stepper for ``case``. Shapes, kinds, boxes and numerics are closed over (static).
+def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callable | None = None,
+                 arrays: CaseArrays | None = None) -> Stepper:
+    """Build the stepper for ``case``. Shapes, boxes and numerics are closed over (static); the
+    particle arrays are read from ``arrays`` (default ``case_arrays(case)``; pass traced ones to
+    make them arguments of a jitted program, see :class:`Stepper`).
 
     ``dt_reduce`` (optional) maps the step's dt to the dt actually used, for example
     ``lambda dt: jax.lax.pmin(dt, "batch")`` under ``jax.vmap(..., axis_name="batch")`` so that a
     batched sweep advances every member with one common (the smallest) eq-(18) step.
     """
     numerics = numerics or Numerics()
+    arrays = case_arrays(case) if arrays is None else arrays
     dp = case.dp
     h = numerics.h_factor * dp
     support = 3.0 * h
@@ -174,12 +243,12 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
                                     reference_position=reference_position, error=error)
         return always_fns.update(reference_position, blank)
 
-    kind = jnp.asarray(case.kind)
-    body = jnp.asarray(case.body)
+    kind = arrays.kind
+    body = arrays.body
     is_fluid = kind == FLUID
     is_solid = kind == SOLID
     active = kind != WALL  # PPE unknowns
-    wall_u = jnp.asarray(case.wall_velocity)
+    wall_u = arrays.wall_velocity
     box_j = jnp.asarray(box)
     per_j = jnp.asarray(periodic)
     psi_lattice = 1.0 / dp**2
@@ -190,7 +259,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return jnp.where(per_j, jnp.mod(r, box_j), r)
 
     def geometry(r, nbrs):
-        cap = support_capacity(int(nbrs.idx.shape[1]), h, skin)
+        cap = support_capacity(int(nbrs.idx.shape[1]), h, skin, numerics.row_slack)
         return pair_geometry(r, nbrs.idx, displacement, h, width=row_width(cap, n))
 
     def kernel_sums(pairs):
@@ -279,8 +348,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return u + x, res
 
     wall_unknowns = numerics.wall_pressure == "extrapolated"
-    wall_normal = jnp.asarray(geometry_mod.box_wall_normals(case.positions, case.kind, box,
-                                                            periodic))
+    wall_normal = arrays.wall_normal
 
     precond = numerics.preconditioner(n)
     if precond == "multigrid":
@@ -353,8 +421,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
                                         displacement)
         u_t, omega, r_js = rigid.exact_inertia_velocities(
             positions, u, psi, body, nb, centroid, displacement, state.body_u, state.body_omega,
-            uniform_acc, dt, jnp.asarray(case.body_volume, psi.dtype),
-            jnp.asarray(case.body_inertia, psi.dtype))
+            uniform_acc, dt, arrays.body_volume.astype(psi.dtype),
+            arrays.body_inertia.astype(psi.dtype))
         u_rigid = rigid.rigid_velocity(u_t, omega, r_js, body, nb)
         return jnp.where(is_solid[:, None], u_rigid, u), u_t, omega
 
@@ -399,21 +467,18 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
 
     def shifted_positions(body_shift):
         """The case's positions with every body's particles moved by ``body_shift`` (B, 2)."""
-        r = jnp.asarray(case.positions)
-        if body_shift is None:
-            return r
-        shift = jnp.asarray(body_shift, r.dtype)
-        bsafe = jnp.minimum(body, nb - 1)
-        return r + jnp.where((body < nb)[:, None], shift[bsafe], 0.0)
+        return shift_bodies(arrays.positions, body, nb, body_shift)
 
-    def init(params: Params, nbrs=None, body_shift=None) -> State:
+    def init(params: Params, nbrs=None, body_shift=None, arrays_in: CaseArrays | None = None
+             ) -> State:
         """Initial state; pass ``nbrs`` (from ``allocate()``) to call it inside ``jit``/``grad``.
 
         ``body_shift`` (B, 2), optional: move every body's particles by that much before the
         state is built (differentiable: gradients with respect to the initial body positions).
         Keep it well below the neighbour-list skin, or allocate ``nbrs`` at the moved positions.
-        The state is built by one compiled program (op-by-op it took 12 s on a 576-particle
-        cavity, compiled 1 s).
+        ``arrays_in``: another case's :class:`CaseArrays` of equal shapes (default: this
+        stepper's). The state is built by one compiled program that takes the arrays as an
+        argument (op-by-op it took 12 s on a 576-particle cavity, compiled 1 s).
         """
         if body_shift is not None:
             if not nb:
@@ -421,17 +486,15 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             if jnp.shape(body_shift) != (nb, 2):
                 raise ValueError(f"body_shift must have shape ({nb}, 2), got "
                                  f"{jnp.shape(body_shift)}")
+        use = arrays if arrays_in is None else arrays_in
         if nbrs is None:
-            nbrs = allocate_at(shifted_positions(body_shift))
-        return initial_state(params, nbrs, body_shift)
+            nbrs = allocate_at(shift_bodies(use.positions, use.body, nb, body_shift))
+        return compiled_initial_state(params, nbrs, body_shift, use)
 
-    @jax.jit
     def initial_state(params: Params, nbrs, body_shift) -> State:
-        """The body of :func:`init` (compiled): properties, kernel sums, body frames at t = 0."""
+        """The body of :func:`init`: properties, kernel sums, body frames at t = 0."""
         r = shifted_positions(body_shift)
-        u = jnp.asarray(case.velocities)
-        if body_shift is not None:
-            shift = jnp.asarray(body_shift, r.dtype)
+        u = arrays.velocities
         pairs = geometry(r, nbrs)
         rho, mu = properties(pairs, params)
         psi, _, _ = kernel_sums(pairs)
@@ -440,11 +503,9 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         if nb:
             a_contact = rigid.contact_acceleration(contact_forces(pairs, params), rho, psi, body,
                                                    nb)
-            ref = jnp.asarray(
-                np.stack([case.positions[case.body == b][0] for b in range(nb)])
-            ).astype(dtype)
+            ref = arrays.body_reference.astype(dtype)
             if body_shift is not None:
-                ref = ref + shift
+                ref = ref + jnp.asarray(body_shift, dtype)
             bx = rigid.body_centroids(r, psi, body, nb, ref, displacement)
             u, bu, bo = rigid.apply_rigidity(r, u, psi, kind, body, nb, bx, displacement)
         else:
@@ -457,12 +518,16 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             body_theta=jnp.zeros(nb, dtype), body_omega=bo, a_contact=a_contact,
         )
 
+    @jax.jit
+    def compiled_initial_state(params: Params, nbrs, body_shift, arrays_arg: CaseArrays):
+        return bind(arrays_arg).initial_state(params, nbrs, body_shift)
+
     def allocate_at(r):
         return nbr_fns.allocate(r + offset)
 
     def allocate(state: State | None = None, extra_capacity: int = 0):
         """Host-side neighbour-list allocation at the state's (or the case's initial) positions."""
-        r = jnp.asarray(case.positions) if state is None else state.r
+        r = arrays.positions if state is None else state.r
         return nbr_fns.allocate(r + offset, extra_capacity=extra_capacity)
 
     def finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its, visc_res, div_max,
@@ -684,8 +749,13 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     if numerics.time_scheme == "midpoint":
         step = step_midpoint  # noqa: F811
 
+    def bind(other: CaseArrays) -> Stepper:
+        """This stepper reading ``other`` (equal shapes; traced inside ``jit``)."""
+        return make_stepper(case, numerics, dt_reduce, arrays=other)
+
     return Stepper(init=init, step=step, allocate=allocate, displacement=displacement,
-                   geometry=geometry, numerics=numerics, h=h, rebuild=rebuild)
+                   geometry=geometry, numerics=numerics, h=h, rebuild=rebuild, arrays=arrays,
+                   bind=bind, initial_state=initial_state)
 
 
 def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,

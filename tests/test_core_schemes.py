@@ -70,7 +70,7 @@ def test_taylor_green_accuracy_midpoint_and_paper():
         nb = st.allocate(s, 4)
         adv = make_advance(st, 40)
         while float(s.t) < 0.5:
-            (s, nb), d = adv(s, nb, case.params, 0.5)
+            (s, nb), d = adv(s, nb, case.params, 0.5, st.arrays)
             assert not bool(np.any(d.overflow)) and bool(np.all(d.finite))
         f = case.kind == FLUID
         r, u = np.mod(np.asarray(s.r)[f], 1.0), np.asarray(s.u)[f]
@@ -124,7 +124,7 @@ def test_cavity_at_re_1000_keeps_fluid_off_the_walls():
     fl, wl = case.kind == FLUID, case.kind == WALL
     worst = np.inf
     while float(s.t) < 2.0:
-        (s, nb), d = adv(s, nb, case.params, 2.0)
+        (s, nb), d = adv(s, nb, case.params, 2.0, st.arrays)
         assert not bool(np.any(d.overflow))
         assert bool(np.all(d.finite)) and int(np.max(d.n_escaped)) == 0
         r = np.asarray(s.r)

@@ -198,9 +198,18 @@ def test_implicit_viscous_iteration_limit_warns(tmp_path, caplog):
 def test_second_run_of_the_same_problem_does_not_recompile(tmp_path):
     """A run of many chunks compiles its chunk once, and a second run_case of an equal case (built
     again from its builder, as a notebook re-run does) compiles nothing: the counter is JAX's own
-    backend-compile event, so eager ops, neighbour-list allocation and the chunk all count."""
+    backend-compile event, so eager ops, neighbour-list allocation and the chunk all count. A
+    third run of another case of equal shapes (Couette: the same particles, the top wall moving)
+    compiles nothing either, since the particle arrays are arguments of the program, and ends
+    where the same steps of that case's own stepper end (to roundoff: 1e-12). The channel is 2
+    long so that jax-md builds the list through a cell list (whose functions, static data of the
+    list, are shared between allocations: each new one retraced and recompiled before)."""
     import jax
     from jax._src.dispatch import BACKEND_COMPILE_EVENT
+
+    from jsph.cases.channels import couette
+    from jsph.runner import make_advance
+    from jsph.step import make_stepper
 
     compiles = []
 
@@ -208,16 +217,31 @@ def test_second_run_of_the_same_problem_does_not_recompile(tmp_path):
         if event == BACKEND_COMPILE_EVENT:
             compiles.append(duration)
 
+    num = Numerics()
     jax.monitoring.register_event_duration_secs_listener(listen)
     try:
-        run_case(poiseuille(resolution=10, t_end=0.05), Numerics(), tmp_path / "a",
+        run_case(poiseuille(resolution=10, length=2.0, t_end=0.05), num, tmp_path / "a",
                  steps_per_chunk=4, quiet=True)
         first = len(compiles)
-        _, summary = run_case(poiseuille(resolution=10, t_end=0.05), Numerics(), tmp_path / "b",
+        _, summary = run_case(poiseuille(resolution=10, length=2.0, t_end=0.05), num, tmp_path / "b",
                               steps_per_chunk=4, quiet=True)
         second = len(compiles) - first
+        other = couette(resolution=10, length=2.0, t_end=0.05)
+        state, _ = run_case(other, num, tmp_path / "c", steps_per_chunk=4, quiet=True)
+        third = len(compiles) - first - second
     finally:
         jax.monitoring.unregister_event_duration_listener(listen)
     assert summary["steps"] >= 3 * 4  # several chunks, so a per-chunk recompile would show
     assert first > 0  # the listener sees compilations at all
     assert second == 0, f"{second} compilations in the second run"
+    assert third == 0, f"{third} compilations in the run of a case of equal shapes"
+    own = make_stepper(other, num)  # the Couette case's own stepper and arrays
+    s = own.init(other.params)
+    nb = own.allocate(s)
+    assert nb.cell_list_fn is not None  # the cell-list path is the one checked
+    adv = make_advance(own, 4)
+    while float(s.t) < 0.05:
+        (s, nb), _ = adv(s, nb, other.params, 0.05, own.arrays)
+    assert int(s.step) == int(state.step)
+    assert float(np.max(np.abs(np.asarray(state.u)))) > 0.05  # the moving wall drives the flow
+    np.testing.assert_allclose(np.asarray(state.u), np.asarray(s.u), rtol=0, atol=1e-12)

@@ -28,9 +28,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BODY_FIELDS = ("body_x", "body_u", "body_theta", "body_omega")
 
 
-def _case():
+def _case(x_center=1.5):
     """One disc settling in a 3 x 3.5 box at d/dp = 6 (750 particles, as the twin experiment)."""
-    disc = ({"shape": "disc", "center": (1.5, 2.0), "radius": 0.5, "V": 3.0, "D": 1.5},)
+    disc = ({"shape": "disc", "center": (x_center, 2.0), "radius": 0.5, "V": 3.0, "D": 1.5},)
     return build_box("sweep", 3.0, 3.5, 1 / 6, 39.1, WALLS, gravity=(0.0, -1.0), bodies=disc)
 
 
@@ -76,12 +76,16 @@ def _close(a, b, rtol, what):
 def test_common_dt_batch_equals_separate_runs_with_the_batch_dt_sequence(caplog):
     """Re = 2, 5, 39.1: the viscous limit of eq (18) differs by a factor 20 between members, so a
     common step really changes the large-Re members. The batch starts with a too-small
-    neighbour list, so the overflow recovery (reallocate, redo the chunk) is part of the check."""
+    neighbour list, so the overflow recovery (reallocate, redo the chunk) is part of the check.
+    The last member has its own geometry (the disc two spacings right of the others': a batch
+    over geometries, ``run_sweep(cases=...)``), checked against its own case's stepper."""
     case, num = _case(), Numerics()
+    moved = _case(1.5 + 2 / 6)
     values = [2.0, 5.0, 39.1]
     params = batch_params(case.params, "re", values)
     with caplog.at_level(logging.WARNING, logger="jsph"):
-        res = run_sweep(case, num, params, t_end=0.2, steps_per_chunk=4, initial_capacity=20000)
+        res = run_sweep(case, num, params, t_end=0.2, steps_per_chunk=4, initial_capacity=20000,
+                        cases=[case, case, moved])
     assert res.reallocations >= 1 and "overflow" in caplog.text
     dt, t = res.diags.dt, res.diags.t
     # one common step: identical bits in every member (the pmin result is broadcast)
@@ -93,7 +97,8 @@ def test_common_dt_batch_equals_separate_runs_with_the_batch_dt_sequence(caplog)
     ref = _forced_dt_rollout(case, num)
     raws = []
     for b, v in enumerate(values):
-        s, d, raw = ref(set_param(case.params, "re", v), jnp.asarray(dt[0]))
+        run_ref = _forced_dt_rollout(moved, num) if b == 2 else ref
+        s, d, raw = run_ref(set_param(case.params, "re", v), jnp.asarray(dt[0]))
         assert not np.any(d.overflow)
         raws.append(np.asarray(raw))
         # Same arithmetic per member; the batch differs only in summation order and fusion (and
@@ -112,6 +117,8 @@ def test_common_dt_batch_equals_separate_runs_with_the_batch_dt_sequence(caplog)
     assert np.all(raws[2] > 5 * dt[0])
     # the members are different runs: the viscous time scale changes the settling speed
     assert abs(res.states.body_u[0, 0, 1] - res.states.body_u[2, 0, 1]) > 1e-3
+    # and the last one runs its own geometry: its disc started (and stays) 2 dp to the right
+    assert abs(res.states.body_x[2, 0, 0] - res.states.body_x[1, 0, 0] - 2 / 6) < 0.01
 
 
 def test_nan_member_stops_the_sweep_and_is_named():
@@ -309,3 +316,15 @@ def test_cli_sweep_interrupted_then_resumed_equals_uninterrupted(tmp_path, capsy
                   "series/dt", "series/u_max"):
             assert a[k].shape == b[k].shape == (2, 7, 1)[:a[k].ndim], k
             np.testing.assert_allclose(b[k][()], a[k][()], rtol=1e-12, atol=1e-14, err_msg=k)
+
+
+def test_geometry_members_of_other_shapes_are_rejected_before_compiling():
+    """run_sweep(cases=...) needs every member to share the case's program: a disc moved by
+    0.1 d (not a whole spacing) changes the particle count, and the error names the field."""
+    case = _case()
+    params = batch_params(case.params, "re", [2.0, 5.0])
+    with pytest.raises(ValueError, match=r"geometry member 1 .*n_particles"):
+        run_sweep(case, Numerics(), params, n_steps=2, cases=[case, _case(1.6)])
+    with pytest.raises(ValueError, match="2 geometry members .* batch of 3"):
+        run_sweep(case, Numerics(), batch_params(case.params, "re", [1.0, 2.0, 3.0]),
+                  n_steps=2, cases=[case, case])

@@ -226,33 +226,48 @@ def main():
                          + (f"{e['uy30']:.4f} |" if e else "not run |"))
     lines += ["", "![resolution](sdd_resolution.png)", ""]
     lines += bottom_section()
-    # table 1 with the default (hybrid) operator, as one batched sweep (table1_sweep.py)
-    sw_path = os.path.join(RES, "table1_sweep_res6.json")
-    sweep = json.load(open(sw_path)) if os.path.exists(sw_path) else None
-    if sweep:
-        m = sweep["members"]
-        errs = [abs(r["uy30_rel_error"]) for r in m if r["uy30_rel_error"] is not None]
-        lines += ["## Table 1: viscosity ratio, one batched sweep (default hybrid operator)", "",
-                  f"`python experiments/sdd/table1_sweep.py` runs `jsph {sweep['command']}`: "
-                  f"{len(m)} members of {sweep['n_particles_per_member']} particles advanced as "
-                  "one `vmap`-batched computation with one common eq-18 time step, written to one "
-                  f"`sweep.h5` with a batch axis; status {sweep['status']!r}; wall "
-                  f"{sweep['wall_seconds']:.0f} s (2 cores shared with 2-3 other jobs). y error "
-                  "is relative to the drop height 15.5 (start at 16, radius 0.5).", "",
-                  "| V | d/dp | steps | y(30) ours | y paper | y error / drop | u_y(30) ours | "
-                  "u_y paper | u_y diff |", "|---|---|---|---|---|---|---|---|---|"]
-        for r in m:
-            lines.append(f"| {r['V']:g} | {sweep['resolution']:g} | {r['steps']} | "
-                         f"{r['y30']:.4f} | {r['y30_paper']} | "
-                         f"{100 * r['y30_error_over_drop']:+.1f} % | {r['uy30']:.4f} | "
-                         f"{r['uy30_paper']} | {100 * r['uy30_rel_error']:+.1f} % |")
-        single = [r for r in m if r.get("uy30_single_run") is not None]
-        if single:
-            lines += ["", "Against the separate single run of the same member (own time step): " +
-                      ", ".join(f"V = {r['V']:g}: u_y {r['uy30']:.5f} vs {r['uy30_single_run']:.5f}"
-                                for r in single) + "."]
-        lines += ["", f"Largest |u_y| difference from Table 1: {100 * max(errs):.1f} % "
-                  f"(V = {m[int(np.argmax(errs))]['V']:g}); mean {100 * np.mean(errs):.1f} %.", ""]
+    # table 1 with the default (hybrid) operator, as one batched sweep per scheme (table1_sweep.py)
+    sweeps = []
+    for tag in ("", "_midpoint"):
+        sw_path = os.path.join(RES, f"table1_sweep_res6{tag}.json")
+        if os.path.exists(sw_path):
+            sw = json.load(open(sw_path))
+            sw.setdefault("scheme", "paper")  # files without the field predate the midpoint default
+            sweeps.append(sw)
+    if sweeps:
+        lines += ["## Table 1: viscosity ratio, one batched sweep per scheme (default hybrid operator)",
+                  "", "`python experiments/sdd/table1_sweep.py [--scheme paper]` runs `jsph sweep "
+                  "sdd --param V=...`: the members advanced as one `vmap`-batched computation with "
+                  "one common eq-18 time step, written to one `sweep.h5` with a batch axis. y error "
+                  "is relative to the drop height 15.5 (start at 16, radius 0.5); paper = Table 1 "
+                  "(d/dp 18).", ""]
+        for sweep in sweeps:
+            m = sweep["members"]
+            lines.append(f"- {sweep['scheme']}: `jsph {sweep['command']}`, {len(m)} members of "
+                         f"{sweep['n_particles_per_member']} particles, status "
+                         f"{sweep['status']!r}, wall {sweep['wall_seconds']:.0f} s (2 cores shared "
+                         "with other jobs).")
+        lines += ["", "| scheme | V | d/dp | steps | y(30) ours | y paper | y error / drop | "
+                  "u_y(30) ours | u_y paper | u_y diff |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for sweep in sweeps:
+            for r in sweep["members"]:
+                lines.append(f"| {sweep['scheme']} | {r['V']:g} | {sweep['resolution']:g} | "
+                             f"{r['steps']} | {r['y30']:.4f} | {r['y30_paper']} | "
+                             f"{100 * r['y30_error_over_drop']:+.1f} % | {r['uy30']:.4f} | "
+                             f"{r['uy30_paper']} | {100 * r['uy30_rel_error']:+.1f} % |")
+        for sweep in sweeps:
+            m = sweep["members"]
+            errs = [abs(r["uy30_rel_error"]) for r in m if r["uy30_rel_error"] is not None]
+            single = [r for r in m if r.get("uy30_single_run") is not None]
+            if single:
+                lines += ["", f"{sweep['scheme']}: against the separate single run of the same "
+                          "member (own time step): " +
+                          ", ".join(f"V = {r['V']:g}: u_y {r['uy30']:.5f} vs "
+                                    f"{r['uy30_single_run']:.5f}" for r in single) + "."]
+            lines += ["", f"{sweep['scheme']}: largest |u_y| difference from Table 1: "
+                      f"{100 * max(errs):.1f} % (V = {m[int(np.argmax(errs))]['V']:g}); mean "
+                      f"{100 * np.mean(errs):.1f} %."]
+        lines.append("")
     # table 1 (session-1 operator; not rerun with the hybrid form)
     tab = []
     for (interp, v), (yp, up) in TABLE1.items():

@@ -1,0 +1,98 @@
+"""One step of the periodic Poiseuille channel at about a million particles, on this machine.
+
+The channel of ``bench_core.py`` (height 1, 40 particles across it, 4 wall layers top and bottom,
+started from the steady profile u = 4 y (1 - y) with the driving body force), periodic length
+chosen for ``--particles``; default ``Numerics()`` with ``count_cg=True`` (so the step's
+diagnostics carry its CG iteration count; counting re-runs the solve from the same warm start,
+which the step time below includes). ``jsph.runner.make_advance`` chunks of ``--steps`` steps:
+the first call (trace, compile, run) with the backend compile seconds from JAX's compile
+events, then a second call timed; peak resident memory of the process (``ru_maxrss``) after
+each stage.
+
+Usage: python benchmarks/bench_million.py [--particles 1000000] [--precision float32]
+       [--steps 1] [--machine cpu2core]
+Writes benchmarks/results/million_<machine>_<precision>.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, HERE)
+
+
+def _rss_gb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--particles", type=int, default=1_000_000)
+    ap.add_argument("--precision", default="float32", choices=("float32", "float64"))
+    ap.add_argument("--steps", type=int, default=1)
+    ap.add_argument("--resolution", type=int, default=40)
+    ap.add_argument("--machine", default="cpu2core")
+    a = ap.parse_args(argv)
+    import jax
+
+    jax.config.update("jax_enable_x64", a.precision == "float64")
+    import jax.numpy as jnp
+    import numpy as np
+
+    from bench_compile import _timed
+    from jsph.cases.box import build_box
+    from jsph.config import Numerics
+    from jsph.provenance import git_info, machine_info
+    from jsph.runner import make_advance
+    from jsph.step import make_stepper
+
+    res = a.resolution
+    rows = res + 2 * 4
+    length = max(int(round(a.particles / rows)), 8) / res
+    num = Numerics(count_cg=True)
+    out = {"benchmark": "bench_million", "command": " ".join(["python"] + sys.argv),
+           "precision": a.precision, "git": git_info(os.path.dirname(HERE)),
+           "machine": machine_info(), "numerics": "Numerics(count_cg=True)"}
+    t0 = time.perf_counter()
+    case = build_box(
+        "poiseuille", length, 1.0, 1.0 / res, 1.0,
+        sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
+        body_force=(8.0, 0.0), t_end=1.0, numerics=num,
+        initial_velocity=lambda q: np.stack([4.0 * q[:, 1] * (1.0 - q[:, 1]),
+                                             np.zeros(len(q))], axis=-1))
+    out.update(n_particles=case.n, length=length, build_seconds=time.perf_counter() - t0,
+               rss_gb_after_build=_rss_gb(), preconditioner=num.preconditioner(case.n))
+    print(json.dumps(out), flush=True)
+    st = make_stepper(case, num)
+    t0 = time.perf_counter()
+    s0 = st.init(case.params)
+    nb = st.allocate(s0)
+    out.update(init_and_allocate_seconds=time.perf_counter() - t0, slots=int(nb.idx.shape[1]),
+               rss_gb_after_allocate=_rss_gb())
+    print(json.dumps(out), flush=True)
+    adv = make_advance(st, a.steps)
+    s, d, timing = _timed(adv, (s0, nb, case.params, jnp.asarray(1e9, s0.r.dtype), st.arrays),
+                          a.steps)
+    out.update(timing)
+    out.update(particle_steps_per_second=case.n / timing["seconds_per_step"],
+               cg_iterations=np.asarray(d.cg_iterations).tolist(),
+               cg_residual=np.asarray(d.cg_residual).tolist(),
+               overflow=bool(np.any(np.asarray(d.overflow))),
+               finite=bool(np.all(np.asarray(d.finite))),
+               u_max=float(np.max(np.asarray(d.u_max))),
+               peak_rss_gb=_rss_gb())
+    print(json.dumps(out), flush=True)
+    path = os.path.join(HERE, "results", f"million_{a.machine}_{a.precision}.json")
+    with open(path, "w") as fh:
+        json.dump(out, fh, indent=2)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
