@@ -199,8 +199,10 @@ def test_light_carry_checkpointing_gives_the_same_gradient_with_less_memory():
     # the list was rebuilt during the run, so the replays really had to rebuild a moved list
     assert float(jnp.max(jnp.abs(nbh.reference_position - nbrs.reference_position))) > 0
     assert np.array_equal(np.asarray(nbl.idx), np.asarray(nbh.idx))
-    assert vl == vh
-    # same arithmetic on identical inputs; 1e-12 allows for XLA fusing the two programs differently
+    # same arithmetic on identical inputs; 1e-12 allows for XLA fusing the two programs
+    # differently (measured: values 1e-15 apart since the init takes the case arrays as
+    # arguments; a wrongly rebuilt list changes them by far more)
+    assert abs(vl - vh) <= 1e-12 * abs(vh), (vl, vh)
     assert abs(gl - gh) <= 1e-12 * abs(gh), (gl, gh)
     assert ml < mh, (ml, mh)
 
