@@ -621,10 +621,8 @@ def stack_case_arrays(case: Case, cases) -> CaseArrays:
     for b, c in enumerate(cases):
         other = program_key(c)
         if other != key:
-            names = ("n_particles", "n_bodies", "box", "periodic", "dp", "extent_lo", "extent_hi",
-                     "no_body_volume", "no_body_inertia", "kind_dtype", "body_dtype")
-            diff = [f"{n} {o!r} (case {key[i]!r})" for i, (n, o) in enumerate(zip(names, other))
-                    if o != key[i]]
+            diff = [f"{name} {o!r} (case {k!r})" for (name, o), (_, k) in zip(other, key)
+                    if o != k]
             raise ValueError(f"geometry member {b} ({c.name!r}) cannot share the program of "
                              f"case {case.name!r}: " + "; ".join(diff))
     members = [case_arrays(c) for c in cases]

@@ -172,15 +172,20 @@ def shift_bodies(positions, body, n_bodies: int, body_shift):
 
 
 def program_key(case: Case) -> tuple:
-    """What of ``case`` the compiled step depends on besides its :class:`CaseArrays`: shapes,
-    dtypes, box, periodicity, spacing, body count, the extent of the particles (the multigrid's
-    grid) and whether exact body shapes are given. Cases with equal keys share one program."""
-    lo = np.round(np.asarray(case.positions).min(axis=0), 12)
-    hi = np.round(np.asarray(case.positions).max(axis=0), 12)
-    return (case.n, int(case.n_bodies), tuple(np.asarray(case.box, float).tolist()),
-            tuple(bool(p) for p in case.periodic), float(case.dp), tuple(lo.tolist()),
-            tuple(hi.tolist()), case.body_volume is None, case.body_inertia is None,
-            str(np.asarray(case.kind).dtype), str(np.asarray(case.body).dtype))
+    """What of ``case`` the compiled step depends on besides its :class:`CaseArrays`, as
+    (name, value) pairs: shapes, dtypes, box, periodicity, spacing, body count, the extent of the
+    particles (the multigrid's grid) and whether exact body shapes are given. Cases with equal
+    keys share one program."""
+    pos = np.asarray(case.positions)
+    return (("n_particles", case.n), ("n_bodies", int(case.n_bodies)),
+            ("box", tuple(np.asarray(case.box, float).tolist())),
+            ("periodic", tuple(bool(p) for p in case.periodic)), ("dp", float(case.dp)),
+            ("extent_lo", tuple(np.round(pos.min(axis=0), 12).tolist())),
+            ("extent_hi", tuple(np.round(pos.max(axis=0), 12).tolist())),
+            ("body_volume_given", case.body_volume is not None),
+            ("body_inertia_given", case.body_inertia is not None),
+            ("kind_dtype", str(np.asarray(case.kind).dtype)),
+            ("body_dtype", str(np.asarray(case.body).dtype)))
 
 
 @dataclasses.dataclass(frozen=True)
