@@ -116,7 +116,8 @@ def main(argv=None):
         nbrs = st.allocate(s0)
         # the pair form on jax-md's list compacted to the in-support pairs (i-sorted, the
         # layout before the row layout); the row layout as the time step builds it
-        cap = support_capacity(int(nbrs.idx.shape[1]), st.h, numerics.skin * case.dp)
+        cap = support_capacity(int(nbrs.idx.shape[1]), st.h, numerics.skin * case.dp,
+                               numerics.row_slack)
         pairs = jax.jit(lambda r, idx: pair_geometry(r, idx, st.displacement, st.h,
                                                       capacity=cap))(s0.r, nbrs.idx)
         active = jnp.asarray(case.kind != WALL)

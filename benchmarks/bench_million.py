@@ -1,16 +1,26 @@
 """One step of the periodic Poiseuille channel at about a million particles, on this machine.
 
 The channel of ``bench_core.py`` (height 1, 40 particles across it, 4 wall layers top and bottom,
-started from the steady profile u = 4 y (1 - y) with the driving body force), periodic length
-chosen for ``--particles``; default ``Numerics()`` with ``count_cg=True`` (so the step's
-diagnostics carry its CG iteration count; counting re-runs the solve from the same warm start,
-which the step time below includes). ``jsph.runner.make_advance`` chunks of ``--steps`` steps:
-the first call (trace, compile, run) with the backend compile seconds from JAX's compile
+started from the steady profile u = 4 y (1 - y) with the driving body force, plus a divergent
+perturbation of amplitude ``--perturbation`` (default 0.01: u_x += a cos(6 pi y) sin(2 pi x),
+u_y += a sin(8 pi x) sin(pi y)), periodic length chosen for ``--particles``; default
+``Numerics()`` with ``count_cg=True`` (the step's diagnostics carry its CG iteration count;
+counting re-runs the solve from the same warm start, which the step time below includes) and
+``cg_refine`` = ``--refine`` (default 1). ``jsph.runner.make_advance`` chunks of ``--steps``
+steps: the first call (trace, compile, run) with the backend compile seconds from JAX's compile
 events, then a second call timed; peak resident memory of the process (``ru_maxrss``) after
 each stage.
 
+Why the perturbation: from the steady profile alone the divergence of eq (24)'s source is
+roundoff (|b| ~ 2e-4 against 6 with a = 0.01, 50k particles), and a residual relative to it is
+below what a float32 matvec resolves (its error is about eps |diag p|, 0.16 of |b| at 1M in the
+first version of this benchmark, 999 984 particles). With a = 0.01 a float32 step reached a
+float64-evaluated relative residual of 1.4e-6 / 4.2e-6 in 12 / 13 iterations at 250k particles
+(2026-12-17, a probe outside this file).
+
 Usage: python benchmarks/bench_million.py [--particles 1000000] [--precision float32]
        [--steps 1] [--machine cpu2core]
+       [--perturbation 0.01] [--refine 1]
 Writes benchmarks/results/million_<machine>_<precision>.json.
 """
 
@@ -32,6 +42,16 @@ def _rss_gb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
 
 
+def _initial_velocity(q, amplitude):
+    """Steady Poiseuille profile plus a divergent perturbation (see the module docstring)."""
+    import numpy as np
+
+    x, y = q[:, 0], q[:, 1]
+    ux = 4.0 * y * (1.0 - y) + amplitude * np.cos(6 * np.pi * y) * np.sin(2 * np.pi * x)
+    uy = amplitude * np.sin(8 * np.pi * x) * np.sin(np.pi * y)
+    return np.stack([ux, uy], axis=-1)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--particles", type=int, default=1_000_000)
@@ -39,14 +59,16 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=1)
     ap.add_argument("--resolution", type=int, default=40)
     ap.add_argument("--machine", default="cpu2core")
+    ap.add_argument("--perturbation", type=float, default=0.01)
+    ap.add_argument("--refine", type=int, default=1, help="Numerics.cg_refine")
     a = ap.parse_args(argv)
     import jax
 
     jax.config.update("jax_enable_x64", a.precision == "float64")
     import jax.numpy as jnp
     import numpy as np
-
     from bench_compile import _timed
+
     from jsph.cases.box import build_box
     from jsph.config import Numerics
     from jsph.provenance import git_info, machine_info
@@ -56,18 +78,18 @@ def main(argv=None):
     res = a.resolution
     rows = res + 2 * 4
     length = max(int(round(a.particles / rows)), 8) / res
-    num = Numerics(count_cg=True)
+    num = Numerics(count_cg=True, cg_refine=a.refine)
     out = {"benchmark": "bench_million", "command": " ".join(["python"] + sys.argv),
            "precision": a.precision, "git": git_info(os.path.dirname(HERE)),
-           "machine": machine_info(), "numerics": "Numerics(count_cg=True)"}
+           "machine": machine_info(), "numerics": f"Numerics(count_cg=True, cg_refine={a.refine})"}
     t0 = time.perf_counter()
     case = build_box(
         "poiseuille", length, 1.0, 1.0 / res, 1.0,
         sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
         body_force=(8.0, 0.0), t_end=1.0, numerics=num,
-        initial_velocity=lambda q: np.stack([4.0 * q[:, 1] * (1.0 - q[:, 1]),
-                                             np.zeros(len(q))], axis=-1))
-    out.update(n_particles=case.n, length=length, build_seconds=time.perf_counter() - t0,
+        initial_velocity=lambda q: _initial_velocity(q, a.perturbation))
+    out.update(perturbation=a.perturbation, n_particles=case.n, length=length,
+               build_seconds=time.perf_counter() - t0,
                rss_gb_after_build=_rss_gb(), preconditioner=num.preconditioner(case.n))
     print(json.dumps(out), flush=True)
     st = make_stepper(case, num)

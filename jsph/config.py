@@ -35,6 +35,10 @@ class Numerics:
     in the paper; it matters for the first steps from rest and in contact).
     cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
+    cg_refine: passes of iterative refinement after CG (jsph.ppe.solve_pressure: CG on the true
+    residual until |b - A p| <= cg_tol |b|; no iteration when CG met it already), 0 to 3;
+    default 0. Measured in a 1M-particle float32 channel (benchmarks/bench_million.py): true
+    residual 1.1e-4 after CG, 7.8e-5 after one pass (5 more iterations).
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
     above 100 cg_tol, or an implicit viscous solve above 100 visc_tol (the iteration limit was
     reached before convergence).
@@ -138,9 +142,13 @@ class Numerics:
     skin: neighbour-list skin in dp.
     row_slack: slots of a row of the step's pair layout, as a fraction of the neighbour list's
     slots per particle times the area ratio (3h / (3h + skin))^2 of the support in the list
-    radius (jsph.pairs.support_capacity). 1.1 gives rows of about 1.6 x the mean and 1.4 x the
-    largest in-support count at the start of SDD; a row that overflows makes the host reallocate
-    a larger list (and wider rows) and redo the chunk.
+    radius (jsph.pairs.support_capacity). 0.95 (default since 2026-12-17; 1.1 before) gives
+    rows of 61-62 slots where the densest row of the cases' start holds 49-53 in-support
+    neighbours (sdd, ddd1, ddd2, sdr, sdm at their defaults; mean 42-43), 15-24 % margin; 0.85
+    would leave 3-10 %. SDD at d/dp 6 ran its 274 steps to t = 30 with 0.95 without an overflow
+    and to the same u_y(30) as with 1.1 to all 16 printed digits (the padding slots add zeros).
+    A row that overflows makes the host reallocate a larger list (and wider rows) and redo the
+    chunk.
     """
 
     h_factor: float = 1.33
@@ -153,6 +161,7 @@ class Numerics:
     dt_max: float = 1.0
     cg_tol: float = 1e-6
     cg_maxiter: int = 1000
+    cg_refine: int = 0
     count_cg: bool = False
     cg_fail: bool = False
     cg_precond: str = "auto"
@@ -172,7 +181,7 @@ class Numerics:
     body_inertia: str = "particles"
     skin: float = 0.6
     capacity_multiplier: float = 1.3
-    row_slack: float = 1.1
+    row_slack: float = 0.95
 
     def preconditioner(self, n_particles: int) -> str:
         """The CG preconditioner used for a case of ``n_particles`` ('auto' resolved)."""
@@ -188,7 +197,7 @@ class Numerics:
         check_choice("density", self.density, ("interpolated", "phase"))
         check_choice("viscous_dt", self.viscous_dt, ("all", "fluid"))
         check_choice("cg_precond", self.cg_precond, ("auto", "multigrid", "jacobi", "none"))
-        for name in ("mg_cycles", "projection_passes", "cg_maxiter"):
+        for name in ("mg_cycles", "projection_passes", "cg_maxiter", "cg_refine"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"{name} must be an integer, got {value!r}")
@@ -198,6 +207,7 @@ class Numerics:
         check_range("dt_max", self.dt_max, 0.0, math.inf, low_open=True)
         check_range("cg_tol", self.cg_tol, 0.0, 1e-2, low_open=True)
         check_range("cg_maxiter", self.cg_maxiter, 1, 100000)
+        check_range("cg_refine", self.cg_refine, 0, 3)
         check_choice("viscous_time", self.viscous_time, ("explicit", "implicit"))
         check_range("viscous_theta", self.viscous_theta, 0.5, 1.0)
         check_range("visc_tol", self.visc_tol, 0.0, 1e-2, low_open=True)

@@ -167,10 +167,10 @@ def _cell_list_fns(box: tuple, cell_size: float, multiplier: float):
     return partition.cell_list(np.asarray(box, dtype=np.float64), cell_size, multiplier)
 
 
-def support_capacity(max_occupancy: int, h, skin, slack: float = 1.1) -> int:
+def support_capacity(max_occupancy: int, h, skin, slack: float = 0.95) -> int:
     """Static size of the compacted in-support pair buffer for a neighbour list of
     ``max_occupancy`` slots: the area ratio (3h)^2 / (3h + skin)^2 of the slots, times ``slack``
-    (``Numerics.row_slack``; 1.1: plus 10 %)."""
+    (``Numerics.row_slack``, default 0.95)."""
     cut = 3.0 * h
     frac = (cut / (cut + skin)) ** 2
     return int(max_occupancy * min(1.0, slack * frac)) + 1

@@ -398,13 +398,13 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         A = ppe.assemble_ppe(pairs, w, unknowns)
         M = preconditioner(A, positions)
         p, res = ppe.solve_pressure(
-            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=False, M=M
-        )
+            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=False, M=M,
+            refine=numerics.cg_refine)
         if numerics.count_cg:
             cg_its = ppe.count_cg_iterations(
                 jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
                 jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
-                jacobi=False, M=M)
+                jacobi=False, M=M, refine=numerics.cg_refine)
         else:
             cg_its = jnp.asarray(-1)
         grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)

@@ -194,15 +194,19 @@ def test_cg_solution_residual(channel):
     assert np.abs(p - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
+def _random_system(channel, seed):
+    """(A, b, zeros) of the channel's PPE with the source of a random divergence field."""
+    rng = np.random.default_rng(seed)
+    b = ppe.ppe_rhs(jnp.asarray(rng.standard_normal(channel.case.n)), 1e-3, channel.psi,
+                    channel.a, channel.active)
+    return _matrix(channel), b, jnp.zeros(channel.case.n)
+
+
 def test_unpreconditioned_cg_reaches_the_same_solution(channel):
     """Numerics(cg_precond='none') solves the same system: with both solves at |r| <= 1e-10 |b|
     and kappa = 24 (test above) the two solutions differ by at most about 2 kappa 1e-10 = 5e-9
     of |p|; 1e-8 allows for rounding."""
-    rng = np.random.default_rng(5)
-    b = ppe.ppe_rhs(jnp.asarray(rng.standard_normal(channel.case.n)), 1e-3, channel.psi,
-                    channel.a, channel.active)
-    z = jnp.zeros(channel.case.n)
-    A = _matrix(channel)
+    A, b, z = _random_system(channel, 5)
     p1, r1 = ppe.solve_pressure(A, b, z, 1e-10, 1000)
     p2, r2 = ppe.solve_pressure(A, b, z, 1e-10, 1000, jacobi=False)
     assert float(r1) <= 1e-10 and float(r2) <= 1e-10
@@ -219,6 +223,31 @@ def test_cg_warm_start_from_solution(channel):
     k0 = int(ppe.count_cg_iterations(A, b, jnp.zeros(channel.case.n), 1e-8, 1000))
     # starting from a solution accurate to 1e-10 the 1e-8 criterion holds at once
     assert k == 0 and k0 > 5
+
+
+def test_refinement_continues_an_unconverged_solve_and_costs_nothing_after_a_converged_one(
+        channel):
+    """solve_pressure(refine=k): CG on the true residual after the first CG (Numerics.cg_refine,
+    for float32 at large N). Here the first CG is cut off at 6 iterations (far above tol): two
+    passes of at most 6 more each must lower the true residual, and the counted iterations grow
+    by the passes' own (at most 12). After a converged first solve a pass takes no iteration.
+    The corrections carry no derivative, so the gradient equals that of the plain solve."""
+    A, b, z = _random_system(channel, 6)
+    _, r0 = ppe.solve_pressure(A, b, z, 1e-10, 6)
+    _, r2 = ppe.solve_pressure(A, b, z, 1e-10, 6, refine=2)
+    assert float(r0) > 1e-4 and float(r2) < 0.1 * float(r0), (r0, r2)
+    k0 = int(ppe.count_cg_iterations(A, b, z, 1e-10, 6))
+    k2 = int(ppe.count_cg_iterations(A, b, z, 1e-10, 6, refine=2))
+    assert k0 == 6 and 6 < k2 <= 18, (k0, k2)
+    assert (int(ppe.count_cg_iterations(A, b, z, 1e-8, 1000, refine=1))
+            == int(ppe.count_cg_iterations(A, b, z, 1e-8, 1000)))
+
+    def loss(bb, refine):
+        p, _ = ppe.solve_pressure(A, bb, z, 1e-10, 1000, refine=refine)
+        return jnp.sum(jnp.sin(p))
+
+    g0, g1 = jax.grad(loss)(b, 0), jax.grad(loss)(b, 1)
+    assert float(jnp.abs(g1 - g0).max()) <= 1e-9 * float(jnp.abs(g0).max())
 
 
 def test_projection_in_poiseuille_steps():

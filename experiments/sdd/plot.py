@@ -292,9 +292,9 @@ def main():
         whm = sorted([(v, i["uy30"]) for it, v, i, _, _ in tab if it == "whm"])
         if whm:
             ax.semilogx(*zip(*whm), "o-", label="ours WHM, session-1 operator")
-        if sweep:
+        for sweep, mark in zip(sweeps, ("D-", "P-")):
             ax.semilogx([r["V"] for r in sweep["members"]], [r["uy30"] for r in sweep["members"]],
-                        "D-", label="ours WHM, hybrid (batched sweep)")
+                        mark, label=f"ours WHM, hybrid, {sweep['scheme']} scheme (batched sweep)")
         pv = sorted([(v, u) for (it, v), (_, u) in TABLE1.items() if it == "whm"])
         ax.semilogx(*zip(*pv), "ks--", label="paper WHM")
         for it, v, i, _, up in tab:
@@ -423,6 +423,23 @@ def main():
             metrics.append(summary.relative_error(
                 f"{what} Richardson-extrapolated, midpoint scheme", fit["extrapolated"], ref, src,
                 observed_order=fit["order"], **fine))
+    for tag in ("", "_midpoint"):  # Table 1 sweeps (table1_sweep.py), one member per V
+        sw_path = os.path.join(RES, f"table1_sweep_res6{tag}.json")
+        if not os.path.exists(sw_path):
+            continue
+        sw = json.load(open(sw_path))
+        scheme = sw.get("scheme", "paper")
+        for m in sw["members"]:
+            common = dict(resolution={"d_over_dp": sw["resolution"]},
+                          n_particles=sw["n_particles_per_member"], scheme=f"{scheme} scheme",
+                          batched_sweep=True, common_time_steps=m["steps"])
+            src_v = f"paper Table 1 (WHM, V = {m['V']:g}, d/dp 18, explicit scheme)"
+            label = f"V={m['V']:g}, d/dp={sw['resolution']:g}, {scheme} scheme, batched sweep"
+            metrics.append(summary.relative_error(f"u_y(t=30), {label}", m["uy30"],
+                                                  m["uy30_paper"], src_v, **common))
+            metrics.append(summary.relative_error(
+                f"y(t=30), {label}", m["y30"], m["y30_paper"], src_v,
+                error_over_drop_height=abs(m["y30"] - m["y30_paper"]) / drop, **common))
     if ex and "uy30" in ex:
         common = dict(resolution={"d_over_dp": ex["resolution"]}, n_particles=ex["n_particles"],
                       scheme="paper scheme, body_inertia=exact (beyond the paper)",
