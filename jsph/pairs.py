@@ -178,10 +178,10 @@ def support_capacity(max_occupancy: int, h, skin, slack: float = 0.95) -> int:
 
 def row_width(capacity: int, n: int) -> int:
     """Slots per row of the row layout for an in-support buffer of ``capacity`` pairs
-    (:func:`support_capacity`): capacity / N, about 1.4-1.6 x the mean in-support neighbour count.
-    The widest rows exceed the mean: measured at t = 0, 49 in-support neighbours against a mean of
-    37 round the concentric rings of a disc at d/dp 6 (width 63), 44 against 42.5 on a lattice
-    (width 71). It grows with every reallocation of the neighbour list."""
+    (:func:`support_capacity`): capacity / N, about 1.45 x the mean in-support neighbour count
+    with the default ``row_slack`` 0.95. The widest rows exceed the mean: measured at t = 0, 49
+    in-support neighbours against a mean of 42.3 in SDD at d/dp 6 (width 61), 44 against 42.5 on
+    a lattice (width 61). It grows with every reallocation of the neighbour list."""
     return max(1, int(math.ceil(capacity / max(n, 1))))
 
 

@@ -119,12 +119,12 @@ class PPEMatrix(eqx.Module):
 def ell_width(pairs: Pairs, n: int) -> int:
     """Static slots per row: the compacted pair-buffer length per particle.
 
-    The buffer (``support_capacity``) holds about 1.4-1.6 x the mean in-support neighbour count
-    (jax-md's capacity multiplier times the 10 % margin of the compaction), and it grows with
-    every reallocation. The widest rows hold more than the mean: measured at t = 0, 49 coupled
-    neighbours against a mean of 37 round the concentric rings of a disc at d/dp 6 (width 63),
-    44 against 42.5 on a lattice (width 71); 0.8 x the buffer left the disc case one slot of
-    margin, and it overflowed within a few steps.
+    The buffer (``support_capacity``) holds jax-md's capacity multiplier times ``row_slack``
+    times the in-support share of the list (about 1.45 x the mean in-support neighbour count
+    with the default 0.95; 1.65 x with the former 1.1), and it grows with every reallocation.
+    The widest rows hold more than the mean: measured at t = 0, 49 in-support neighbours against
+    a mean of 42.3 in SDD at d/dp 6 (width 61), 44 against 42.5 on a lattice (width 61,
+    benchmarks/bench_rows.py).
     """
     return max(1, int(math.ceil(pairs.i.shape[0] / max(n, 1))))
 
