@@ -142,13 +142,13 @@ class Numerics:
     skin: neighbour-list skin in dp.
     row_slack: slots of a row of the step's pair layout, as a fraction of the neighbour list's
     slots per particle times the area ratio (3h / (3h + skin))^2 of the support in the list
-    radius (jsph.pairs.support_capacity). 0.95 (default since 2026-12-17; 1.1 before) gives
-    rows of 61-62 slots where the densest row of the cases' start holds 49-53 in-support
-    neighbours (sdd, ddd1, ddd2, sdr, sdm at their defaults; mean 42-43), 15-24 % margin; 0.85
-    would leave 3-10 %. SDD at d/dp 6 ran its 274 steps to t = 30 with 0.95 without an overflow
-    and to the same u_y(30) as with 1.1 to all 16 printed digits (the padding slots add zeros).
-    A row that overflows makes the host reallocate a larger list (and wider rows) and redo the
-    chunk.
+    radius (jsph.pairs.support_capacity). Default 1.1: rows of 70-72 slots where the densest
+    row at the start of sdd, ddd1, ddd2, sdr, sdm holds 49-53 in-support neighbours (mean 42-43).
+    0.95 (61-62 slots) ran SDD at d/dp 6 to t = 30 without an overflow, to the same u_y(30) to all
+    16 printed digits, 9-12 % faster per step (benchmarks/bench_rows.py), but the SED ellipse's
+    start has a row of 62 in 63 slots and a disc pressed on a wall overflowed it (the runner then
+    reallocates), so it is not the default. A row that overflows makes the host reallocate a
+    larger list (and wider rows) and redo the chunk.
     """
 
     h_factor: float = 1.33
@@ -181,7 +181,7 @@ class Numerics:
     body_inertia: str = "particles"
     skin: float = 0.6
     capacity_multiplier: float = 1.3
-    row_slack: float = 0.95
+    row_slack: float = 1.1
 
     def preconditioner(self, n_particles: int) -> str:
         """The CG preconditioner used for a case of ``n_particles`` ('auto' resolved)."""

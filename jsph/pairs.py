@@ -167,10 +167,10 @@ def _cell_list_fns(box: tuple, cell_size: float, multiplier: float):
     return partition.cell_list(np.asarray(box, dtype=np.float64), cell_size, multiplier)
 
 
-def support_capacity(max_occupancy: int, h, skin, slack: float = 0.95) -> int:
+def support_capacity(max_occupancy: int, h, skin, slack: float = 1.1) -> int:
     """Static size of the compacted in-support pair buffer for a neighbour list of
     ``max_occupancy`` slots: the area ratio (3h)^2 / (3h + skin)^2 of the slots, times ``slack``
-    (``Numerics.row_slack``, default 0.95)."""
+    (``Numerics.row_slack``, default 1.1)."""
     cut = 3.0 * h
     frac = (cut / (cut + skin)) ** 2
     return int(max_occupancy * min(1.0, slack * frac)) + 1
@@ -178,10 +178,10 @@ def support_capacity(max_occupancy: int, h, skin, slack: float = 0.95) -> int:
 
 def row_width(capacity: int, n: int) -> int:
     """Slots per row of the row layout for an in-support buffer of ``capacity`` pairs
-    (:func:`support_capacity`): capacity / N, about 1.45 x the mean in-support neighbour count
-    with the default ``row_slack`` 0.95. The widest rows exceed the mean: measured at t = 0, 49
-    in-support neighbours against a mean of 42.3 in SDD at d/dp 6 (width 61), 44 against 42.5 on
-    a lattice (width 61). It grows with every reallocation of the neighbour list."""
+    (:func:`support_capacity`): capacity / N, about 1.65 x the mean in-support neighbour count
+    with the default ``row_slack`` 1.1. The widest rows exceed the mean: measured at t = 0, 49
+    in-support neighbours against a mean of 42.3 in SDD at d/dp 6 (width 70), 44 against 42.5 on
+    a lattice (width 71), 62 against 43.3 round the SED ellipse. It grows with every reallocation of the neighbour list."""
     return max(1, int(math.ceil(capacity / max(n, 1))))
 
 

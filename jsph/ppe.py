@@ -120,11 +120,10 @@ def ell_width(pairs: Pairs, n: int) -> int:
     """Static slots per row: the compacted pair-buffer length per particle.
 
     The buffer (``support_capacity``) holds jax-md's capacity multiplier times ``row_slack``
-    times the in-support share of the list (about 1.45 x the mean in-support neighbour count
-    with the default 0.95; 1.65 x with the former 1.1), and it grows with every reallocation.
-    The widest rows hold more than the mean: measured at t = 0, 49 in-support neighbours against
-    a mean of 42.3 in SDD at d/dp 6 (width 61), 44 against 42.5 on a lattice (width 61,
-    benchmarks/bench_rows.py).
+    times the in-support share of the list (about 1.65 x the mean in-support neighbour count
+    with the default 1.1), and it grows with every reallocation. The widest rows hold more than
+    the mean: measured at t = 0, 49 in-support neighbours against a mean of 42.3 in SDD at d/dp 6
+    (width 70), 44 against 42.5 on a lattice (width 71, benchmarks/bench_rows.py).
     """
     return max(1, int(math.ceil(pairs.i.shape[0] / max(n, 1))))
 
