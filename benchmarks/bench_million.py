@@ -12,11 +12,12 @@ events, then a second call timed; peak resident memory of the process (``ru_maxr
 each stage.
 
 Why the perturbation: from the steady profile alone the divergence of eq (24)'s source is
-roundoff (|b| ~ 2e-4 against 6 with a = 0.01, 50k particles), and a residual relative to it is
-below what a float32 matvec resolves (its error is about eps |diag p|, 0.16 of |b| at 1M in the
-first version of this benchmark, 999 984 particles). With a = 0.01 a float32 step reached a
-float64-evaluated relative residual of 1.4e-6 / 4.2e-6 in 12 / 13 iterations at 250k particles
-(2026-12-17, a probe outside this file).
+roundoff (|b| ~ 2e-4 against 6 with a = 0.01, 50k particles), and a relative residual of it
+measures the float32 matvec's rounding, not the solver (at 50k: 3.4e-5 evaluated in float64,
+with eps |diag p| / |b| = 2.3e-5; the first version of this benchmark reported 0.16 at 999 984
+particles from that start, not compared with eps |diag p| there). With a = 0.01 a float32
+step reached a float64-evaluated relative residual of 1.4e-6 / 4.2e-6 in 12 / 13 iterations at
+250k particles (2026-12-17, a probe outside this file).
 
 Usage: python benchmarks/bench_million.py [--particles 1000000] [--precision float32]
        [--steps 1] [--machine cpu2core]
@@ -52,6 +53,19 @@ def _initial_velocity(q, amplitude):
     return np.stack([ux, uy], axis=-1)
 
 
+def channel_case(particles, resolution, amplitude=0.0, numerics=None):
+    """The bench_core channel (height 1, ``resolution`` across, 4 wall layers top and bottom,
+    periodic in x) of about ``particles`` particles, started from :func:`_initial_velocity`."""
+    from jsph.cases.box import build_box
+
+    length = max(int(round(particles / (resolution + 2 * 4))), 8) / resolution
+    return build_box(
+        "poiseuille", length, 1.0, 1.0 / resolution, 1.0,
+        sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
+        body_force=(8.0, 0.0), t_end=1.0, numerics=numerics,
+        initial_velocity=lambda q: _initial_velocity(q, amplitude))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--particles", type=int, default=1_000_000)
@@ -69,26 +83,18 @@ def main(argv=None):
     import numpy as np
     from bench_compile import _timed
 
-    from jsph.cases.box import build_box
     from jsph.config import Numerics
     from jsph.provenance import git_info, machine_info
     from jsph.runner import make_advance
     from jsph.step import make_stepper
 
-    res = a.resolution
-    rows = res + 2 * 4
-    length = max(int(round(a.particles / rows)), 8) / res
     num = Numerics(count_cg=True, cg_refine=a.refine)
     out = {"benchmark": "bench_million", "command": " ".join(["python"] + sys.argv),
            "precision": a.precision, "git": git_info(os.path.dirname(HERE)),
            "machine": machine_info(), "numerics": f"Numerics(count_cg=True, cg_refine={a.refine})"}
     t0 = time.perf_counter()
-    case = build_box(
-        "poiseuille", length, 1.0, 1.0 / res, 1.0,
-        sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
-        body_force=(8.0, 0.0), t_end=1.0, numerics=num,
-        initial_velocity=lambda q: _initial_velocity(q, a.perturbation))
-    out.update(perturbation=a.perturbation, n_particles=case.n, length=length,
+    case = channel_case(a.particles, a.resolution, a.perturbation, num)
+    out.update(perturbation=a.perturbation, n_particles=case.n, length=float(case.box[0]),
                build_seconds=time.perf_counter() - t0,
                rss_gb_after_build=_rss_gb(), preconditioner=num.preconditioner(case.n))
     print(json.dumps(out), flush=True)

@@ -26,23 +26,15 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, HERE)
 
 
 def _problems(channel_n):
-    import numpy as np
+    from bench_million import channel_case
 
     from jsph.cases import sdd
-    from jsph.cases.box import build_box
 
-    res = 40
-    length = max(int(round(channel_n / (res + 8))), 8) / res
-    channel = build_box(
-        "poiseuille", length, 1.0, 1.0 / res, 1.0,
-        sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
-        body_force=(8.0, 0.0), t_end=1.0,
-        initial_velocity=lambda q: np.stack([4.0 * q[:, 1] * (1.0 - q[:, 1]),
-                                             np.zeros(len(q))], axis=-1))
-    return {"sdd_dp6": sdd.build(resolution=6.0), "channel": channel}
+    return {"sdd_dp6": sdd.build(resolution=6.0), "channel": channel_case(channel_n, 40)}
 
 
 def main(argv=None):

@@ -181,7 +181,8 @@ def row_width(capacity: int, n: int) -> int:
     (:func:`support_capacity`): capacity / N, about 1.65 x the mean in-support neighbour count
     with the default ``row_slack`` 1.1. The widest rows exceed the mean: measured at t = 0, 49
     in-support neighbours against a mean of 42.3 in SDD at d/dp 6 (width 70), 44 against 42.5 on
-    a lattice (width 71), 62 against 43.3 round the SED ellipse. It grows with every reallocation of the neighbour list."""
+    a lattice (width 71), 62 against 43.3 round the SED ellipse. It grows with every
+    reallocation of the neighbour list."""
     return max(1, int(math.ceil(capacity / max(n, 1))))
 
 

@@ -423,12 +423,8 @@ def main():
             metrics.append(summary.relative_error(
                 f"{what} Richardson-extrapolated, midpoint scheme", fit["extrapolated"], ref, src,
                 observed_order=fit["order"], **fine))
-    for tag in ("", "_midpoint"):  # Table 1 sweeps (table1_sweep.py), one member per V
-        sw_path = os.path.join(RES, f"table1_sweep_res6{tag}.json")
-        if not os.path.exists(sw_path):
-            continue
-        sw = json.load(open(sw_path))
-        scheme = sw.get("scheme", "paper")
+    for sw in sweeps:  # Table 1 sweeps (table1_sweep.py, loaded above), one member per V
+        scheme = sw["scheme"]
         for m in sw["members"]:
             common = dict(resolution={"d_over_dp": sw["resolution"]},
                           n_particles=sw["n_particles_per_member"], scheme=f"{scheme} scheme",
