@@ -3,12 +3,13 @@
 Contract: ``trajectory_fn(case, numerics, n_steps)`` returns a pure, jit-able
 ``f(params, nbrs) -> (final_state, diagnostics)``; losses are built on it and differentiated with
 ``jax.grad``/``jax.jvp`` (the CG solve is implicitly differentiated, each step is checkpointed).
-``fit_positive`` fits positive parameters jointly in log space with optax, ``fit_scalar`` one
-(``fit_scalar_gauss_newton``: Gauss-Newton with forward-mode Jacobians, for residual fits); ``calibrate_repulsion`` finds
-the c_r of eq (27) for a target closest approach of two bodies. ``run_sweep`` advances a batch
-of parameter sets as one ``jax.vmap``-ed computation (optionally with one common eq-18 time step
-and split across devices) in chunks of ``lax.scan`` steps, with the host checks of
-``jsph.runner`` (neighbour-list overflow: reallocate and redo; divergence: stop naming the member);
+``fit_positive`` fits positive parameters jointly in log space with optax, ``fit_scalar`` one;
+``fit_gauss_newton`` (and ``fit_scalar_gauss_newton``) fit residuals by Gauss-Newton with
+forward-mode Jacobians; ``calibrate_repulsion`` finds the c_r of eq (27) for a target closest
+approach of two bodies. ``run_sweep`` advances a batch of parameter sets as one
+``jax.vmap``-ed computation (optionally with one common eq-18 time step and split across
+devices) in chunks of ``lax.scan`` steps, with the host checks of ``jsph.runner``
+(neighbour-list overflow: reallocate and redo; divergence: stop naming the member);
 ``sweep`` is its one-parameter front end.
 """
 
@@ -129,6 +130,19 @@ def checked_neighbors(stepper: Stepper, f: Callable, params: Params, nbrs,
                           "reallocations")
 
 
+def _log_start(init: dict, who: str):
+    """(names, log of the initial values) of a fit in log space; positive values required."""
+    names = list(init)
+    if not names:
+        raise ValueError(f"{who} needs at least one parameter in init")
+    for k in names:
+        if not float(init[k]) > 0:
+            raise ValueError(f"{who}: init[{k!r}] = {init[k]!r}; allowed: > 0 (the fit is in "
+                             "log space)")
+    return names, jnp.log(jnp.asarray([float(init[k]) for k in names],
+                                      dtype=jnp.result_type(float)))
+
+
 def fit_positive(
     loss: Callable,
     init: dict,
@@ -151,14 +165,7 @@ def fit_positive(
     falls below ``rtol`` or after ``steps`` optimiser steps.
     Returns (values: {name: float}, history: list of dicts with step, values, loss, grad_log).
     """
-    names = list(init)
-    if not names:
-        raise ValueError("fit_positive needs at least one parameter in init")
-    for k in names:
-        if not float(init[k]) > 0:
-            raise ValueError(f"fit_positive: init[{k!r}] = {init[k]!r}; allowed: > 0 (the fit "
-                             "is in log space)")
-    theta = jnp.log(jnp.asarray([float(init[k]) for k in names], dtype=jnp.result_type(float)))
+    names, theta = _log_start(init, "fit_positive")
 
     def obj(th):
         return loss({k: jnp.exp(th[i]) for i, k in enumerate(names)})
@@ -223,6 +230,67 @@ def fit_scalar(loss: Callable, init: float, callback: Callable | None = None, **
     return values["value"], [scalar_entry(h) for h in hist]
 
 
+def fit_gauss_newton(
+    residual: Callable,
+    init: dict,
+    steps: int = 20,
+    rtol: float = 1e-6,
+    max_log_step: float = 1.5,
+    callback: Callable | None = None,
+):
+    """Least squares over positive parameters jointly: minimise |residual(values)|^2 by
+    Gauss-Newton in theta = log p. ``residual`` takes {name: value} (traced scalars) and returns
+    an array; its Jacobian J (M, K) in theta comes from K forward-mode tangents of one pass
+    (``jax.jacfwd``) per iteration, and theta -= (J^T J)^+ J^T r, the step scaled down so that no
+    component exceeds ``max_log_step``. Converges in a few evaluations when the model fits (zero
+    residual at the optimum), where L-BFGS needs line searches of reverse-mode gradients. Stops
+    when the largest |step in theta| falls below ``rtol`` or after ``steps`` iterations.
+
+    Each history entry also holds ``formal_std_log``: sqrt(diag(s^2 (J^T J)^-1)) with
+    s^2 = |r|^2 / (M - K), the standard errors of log p that independent residual noise of
+    variance s^2 would give. Where the residual is model error (a coarse model against finer
+    data) it is a formal figure, not a confidence interval.
+    Returns (values: {name: float}, history: list of dicts with step, values, loss = |r|^2,
+    step_log, formal_std_log).
+    """
+    names, theta = _log_start(init, "fit_gauss_newton")
+
+    def res(th):
+        return jnp.ravel(residual({k: jnp.exp(th[i]) for i, k in enumerate(names)}))
+
+    @jax.jit
+    def lin(th):
+        return res(th), jax.jacfwd(res)(th)
+
+    hist = []
+    for k in range(steps):
+        r, jac = (np.asarray(x, dtype=np.float64) for x in lin(theta))
+        loss = float(r @ r)
+        jtj = jac.T @ jac
+        if not (np.isfinite(loss) and np.all(np.isfinite(jtj))) or not np.any(np.diag(jtj) > 0):
+            vals = dict(zip(names, map(float, np.exp(np.asarray(theta))), strict=True))
+            raise FloatingPointError(f"Gauss-Newton at {vals}: residual {loss}, diag(J^T J) "
+                                     f"{np.diag(jtj)} (the residual must depend on the "
+                                     "parameters)")
+        d = -np.linalg.pinv(jtj) @ (jac.T @ r)
+        big = float(np.max(np.abs(d)))
+        if big > max_log_step:
+            d *= max_log_step / big
+        dof = max(r.size - len(names), 1)
+        std = np.sqrt(np.maximum(np.diag(np.linalg.pinv(jtj)), 0.0) * loss / dof)
+        hist.append({"step": k,
+                     "values": dict(zip(names, map(float, np.exp(np.asarray(theta))),
+                                        strict=True)),
+                     "loss": loss, "step_log": [float(x) for x in d],
+                     "formal_std_log": [float(x) for x in std]})
+        if callback is not None:
+            callback(hist[-1])
+        theta = theta + jnp.asarray(d, dtype=theta.dtype)
+        if float(np.max(np.abs(d))) < rtol:
+            break
+    return dict(zip(names, map(float, np.exp(np.asarray(theta))), strict=True)), hist
+
+
 def fit_scalar_gauss_newton(
     residual: Callable,
     init: float,
@@ -231,35 +299,17 @@ def fit_scalar_gauss_newton(
     max_log_step: float = 1.5,
     callback: Callable | None = None,
 ):
-    """Least squares over a positive scalar p: minimise |residual(p)|^2 by Gauss-Newton in
-    theta = log p, the Jacobian d residual / d theta from one forward-mode pass (``jax.jvp``)
-    per iteration: theta -= (J . r) / (J . J), limited to ``max_log_step``. Converges in a few
-    evaluations when the model fits (zero residual at the optimum), where L-BFGS needs line
-    searches of reverse-mode gradients. Stops when |step in theta| < ``rtol``.
-    Returns (p, history: list of dicts with step, value, loss = |r|^2, step_log).
-    """
-    theta = jnp.log(jnp.asarray(init, dtype=jnp.result_type(float)))
+    """Least squares over one positive scalar p: :func:`fit_gauss_newton` with one parameter
+    (one jvp per iteration). Returns (p, history: list of dicts with step, value,
+    loss = |r|^2, step_log, formal_std_log)."""
+    def scalar_entry(h):
+        return {"step": h["step"], "value": h["values"]["value"], "loss": h["loss"],
+                "step_log": h["step_log"][0], "formal_std_log": h["formal_std_log"][0]}
 
-    @jax.jit
-    def lin(th):
-        return jax.jvp(lambda t: jnp.ravel(residual(jnp.exp(t))), (th,), (jnp.ones_like(th),))
-
-    hist = []
-    for k in range(steps):
-        r, jac = lin(theta)
-        jj, jr = float(jnp.vdot(jac, jac)), float(jnp.vdot(jac, r))
-        loss = float(jnp.vdot(r, r))
-        if not (math.isfinite(loss) and math.isfinite(jj)) or jj == 0.0:
-            raise FloatingPointError(f"Gauss-Newton at p = {float(jnp.exp(theta))}: residual "
-                                     f"{loss}, |J|^2 {jj} (the residual must depend on p)")
-        d = float(np.clip(-jr / jj, -max_log_step, max_log_step))
-        hist.append({"step": k, "value": float(jnp.exp(theta)), "loss": loss, "step_log": d})
-        if callback is not None:
-            callback(hist[-1])
-        theta = theta + d
-        if abs(d) < rtol:
-            break
-    return float(jnp.exp(theta)), hist
+    cb = None if callback is None else (lambda h: callback(scalar_entry(h)))  # noqa: E731
+    values, hist = fit_gauss_newton(lambda p: residual(p["value"]), {"value": init}, steps=steps,
+                                    rtol=rtol, max_log_step=max_log_step, callback=cb)
+    return values["value"], [scalar_entry(h) for h in hist]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -621,7 +671,8 @@ def stack_case_arrays(case: Case, cases) -> CaseArrays:
     for b, c in enumerate(cases):
         other = program_key(c)
         if other != key:
-            diff = [f"{name} {o!r} (case {k!r})" for (name, o), (_, k) in zip(other, key)
+            diff = [f"{name} {o!r} (case {k!r})" for (name, o), (_, k) in zip(other, key,
+                                                                           strict=True)
                     if o != k]
             raise ValueError(f"geometry member {b} ({c.name!r}) cannot share the program of "
                              f"case {case.name!r}: " + "; ".join(diff))
@@ -783,8 +834,8 @@ def run_sweep(
                 reallocations += 1
                 if redo > max_reallocations:
                     raise SimulationError(
-                        f"neighbour list still overflows after {max_reallocations} reallocations near "
-                        f"t = {float(np.min(t_now)):.6g} (capacity {cap})")
+                        f"neighbour list still overflows after {max_reallocations} reallocations "
+                        f"near t = {float(np.min(t_now)):.6g} (capacity {cap})")
                 who = [labels[b] for b in np.flatnonzero(over.any(axis=1))]
                 log.warning("neighbour list overflow at t = %.6g in %s (capacity %d): reallocating "
                             "and redoing the chunk", float(np.min(t_now)), ", ".join(who), cap)

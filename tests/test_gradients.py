@@ -11,6 +11,7 @@ import pytest
 from jsph.calibrate import (
     calibrate_repulsion,
     checked_neighbors,
+    fit_gauss_newton,
     fit_positive,
     fit_scalar_gauss_newton,
     min_gap_fn,
@@ -241,3 +242,35 @@ def test_joint_optax_fit_recovers_two_coupled_parameters():
     assert hist[-1]["loss"] < 1e-8 * hist[0]["loss"]
     with pytest.raises(ValueError, match="init"):
         fit_positive(loss, {"V": 1.0, "D": -1.0})
+
+
+def test_joint_gauss_newton_recovers_two_parameters_and_their_standard_errors():
+    """fit_gauss_newton on y = a exp(-b t) + noise (a = 2, b = 0.5, 200 points, sigma 0.01) from
+    (1, 1): converges (last log step below 1e-10) within 12 iterations, to the least-squares
+    optimum, and its formal standard errors of log a and log b equal the textbook linearised
+    ones, sqrt(diag(s^2 (J^T J)^-1)) with J in log space at the optimum, to 1e-6 relative (both
+    evaluate the same formula; the check is that the history reports it at the optimum). The
+    estimates lie within 4 standard errors of the truth (a 6e-5 chance per parameter of failing
+    with this seed's noise, were the errors Gaussian; the seed is fixed)."""
+    t = np.linspace(0.0, 6.0, 200)
+    rng = np.random.default_rng(7)
+    y = 2.0 * np.exp(-0.5 * t) + 0.01 * rng.standard_normal(t.size)
+
+    def residual(p):
+        return p["a"] * jnp.exp(-p["b"] * t) - y
+
+    values, hist = fit_gauss_newton(residual, {"a": 1.0, "b": 1.0}, steps=30, rtol=1e-10)
+    assert len(hist) <= 12 and max(abs(x) for x in hist[-1]["step_log"]) < 1e-10, hist[-1]
+    a, b = values["a"], values["b"]
+    e = np.exp(-b * t)
+    jac = np.stack([a * e, -a * b * t * e], 1)  # d r / d (log a, log b)
+    r = a * e - y
+    cov = np.linalg.inv(jac.T @ jac) * (r @ r) / (t.size - 2)
+    np.testing.assert_allclose(hist[-1]["formal_std_log"], np.sqrt(np.diag(cov)), rtol=1e-6)
+    # the optimum: the gradient J^T r vanishes
+    assert np.max(np.abs(jac.T @ r)) < 1e-9 * np.sqrt(r @ r) * np.linalg.norm(jac)
+    for k, true in (("a", 2.0), ("b", 0.5)):
+        i = ("a", "b").index(k)
+        assert abs(np.log(values[k] / true)) < 4 * hist[-1]["formal_std_log"][i], (k, values)
+    with pytest.raises(ValueError, match="init"):
+        fit_gauss_newton(residual, {"a": 0.0, "b": 1.0})

@@ -64,18 +64,22 @@ def write_results_md():
                      f"{r['evaluations']} | {r['wall_seconds_fit']:.0f} |")
     joints = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(RES, "joint_*.json")))]
     if joints:
-        lines += ["", "## Joint fit of V and D (optax L-BFGS, `jsph.calibrate.fit_positive`)", "",
-                  "`python experiments/twin/joint.py`: both ratios from one velocity series, "
-                  "reverse-mode gradients through every step; default `Numerics()` (midpoint step, "
-                  "extrapolated walls). Errors are against the synthetic truth (a self-consistency "
-                  "check of the fit, not a validation).", "",
-                  "| d/dp | particles | steps (t) | true (V, D) | start | recovered | errors | "
-                  "optimiser steps | wall s |", "|---|---|---|---|---|---|---|---|---|"]
+        lines += ["", "## Joint fit of V and D", "",
+                  "`python experiments/twin/joint.py [--method lbfgs|gn]`: both ratios from one "
+                  "velocity series, differentiating through every step (lbfgs: optax L-BFGS on "
+                  "reverse-mode gradients, `jsph.calibrate.fit_positive`; gn: Gauss-Newton on "
+                  "forward-mode Jacobians, `jsph.calibrate.fit_gauss_newton`); default "
+                  "`Numerics()` (midpoint step, extrapolated walls). Errors are against the "
+                  "synthetic truth (a self-consistency check of the fit, not a validation).", "",
+                  "| method | d/dp | particles | steps (t) | true (V, D) | start | recovered | "
+                  "errors | optimiser steps | wall s |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in joints:
             tv, st, ft = r["true"], r["start"], r["fit"]
             er = r["rel_errors_against_the_synthetic_truth"]
             lines.append(
-                f"| {r['resolution']:g} | {r['n_particles']} | {r['n_steps']} "
+                f"| {r['method'].split(',')[0]} | {r['resolution']:g} | {r['n_particles']} | "
+                f"{r['n_steps']} "
                 f"({r['t_window']:.2f}) | ({tv['viscosity_ratio']:g}, {tv['density_ratio']:g}) | "
                 f"({st['viscosity_ratio']:g}, {st['density_ratio']:g}) | "
                 f"({ft['viscosity_ratio']:.5f}, {ft['density_ratio']:.6f}) | "
@@ -87,10 +91,46 @@ def write_results_md():
                   "2 cores one L-BFGS iteration (reverse mode through 20 steps of 8508 particles, "
                   "line search included) took 2-3 min, and the run was stopped after 2 iterations "
                   "(V 1.5 -> 1.54, D 1.5 -> 1.08; true 3 and 1.25)."]
+    c2f = os.path.join(RES, "coarse_to_fine_sdd_res6_from_res11.json")
+    if os.path.exists(c2f):
+        lines += coarse_to_fine_lines(json.load(open(c2f)))
     lines += ["", "Figures: `twin_<method>.png` (V and loss per optimiser step)"
-              + (", `twin_joint.png`." if joints else "."), ""]
+              + (", `twin_joint*.png`" if joints else "")
+              + (", `coarse_to_fine.png`" if os.path.exists(c2f) else "") + ".", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
+
+
+def coarse_to_fine_lines(r):
+    """RESULTS.md rows of experiments/twin/coarse_to_fine.py."""
+    d, m = r["data"], r["model"]
+    y0, u0 = r["uncalibrated_model_V100_y30_uy30"]
+    lines = ["", "## Coarse model, fine data: V at d/dp 6 calibrated to our d/dp 11 history", "",
+             "`python experiments/twin/coarse_to_fine.py`: the settling velocity u_y(t) of our "
+             f"d/dp {d['resolution']:g} run ({d['n_particles']} particles, V = {d['V']:g}) is the "
+             f"data; the model is SDD at d/dp {m['resolution']:g} ({m['n_particles']} particles, "
+             f"{m['numerics']}), V fitted by Gauss-Newton in log V from V = {r['v_start']:g} on "
+             "the misfit of u_y after each model step up to t = T. Self-referenced (both are jsph "
+             "runs): the fitted V is the coarse model's effective parameter, absorbing its "
+             "resolution error, not a measurement. The formal standard error treats the misfit "
+             "as independent noise; it is model error, so the spread across windows is the more "
+             f"honest figure. float64, {r['device']}.", "",
+             "| window T | residuals | V fitted | formal std of log V | rms misfit: start -> fit "
+             "| y(30), u_y(30) of the fitted model | iterations | wall s |",
+             "|---|---|---|---|---|---|---|---|"]
+    for f in r["fits"]:
+        y, u = f["model_y30_uy30_at_fit"]
+        lines.append(f"| {f['window_t_end']:g} | {f['n_residuals']} | {f['v_fit']:.4g} | "
+                     f"{f['formal_std_log_v']:.2g} | {f['rms_misfit_start']:.2e} -> "
+                     f"{f['rms_misfit_fit']:.2e} | {y:.4f}, {u:.4f} | {f['iterations']} | "
+                     f"{f['wall_seconds_fit']:.0f} |")
+    yd, ud = d["y30_uy30"]
+    sp = r["spread_across_windows"]
+    lines += ["", f"Data (d/dp {d['resolution']:g}): y(30) {yd:.4f}, u_y(30) {ud:.4f}; "
+              f"uncalibrated model (d/dp {m['resolution']:g}, V = 100): y(30) {y0:.4f}, "
+              f"u_y(30) {u0:.4f}. Fitted V across the windows: {sp['min']:.4g} to "
+              f"{sp['max']:.4g} (ratio {sp['ratio']:.3g})."]
+    return lines
 
 
 def plot_fit(path, title, hist, curves, ylabel, reference):
@@ -144,7 +184,8 @@ def main(argv=None):
         v, hist = fit_scalar(loss, a.v_start, steps=50, rtol=1e-5, callback=cb)
         evaluations = None  # the zoom line search's calls are not counted
     wall_fit = time.perf_counter() - t0
-    info = {"case": "sdd", "method": a.method, "scheme": "midpoint", "resolution": a.res, "n_particles": case.n,
+    info = {"case": "sdd", "method": a.method, "scheme": "midpoint", "resolution": a.res,
+            "n_particles": case.n,
             "n_steps": a.steps, "t_window": float(t_window), "v_true": a.v_true,
             "v_start": a.v_start, "v_fit": v, "rel_error": abs(v - a.v_true) / a.v_true,
             "optimiser_steps": len(hist), "evaluations": evaluations if evaluations else "n/a",
