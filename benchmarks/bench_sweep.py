@@ -3,7 +3,7 @@
 Case: SDD shrunk to a 4 x 6 box at d/dp = 6 (the disc released at (2, 4)), V swept over
 ``--values`` (default 1,3,10,30,100: the Table 1 sweep), ``--steps`` steps each. Batched:
 one jitted ``jax.vmap`` of the rollout over the values with a common eq-18 step
-(``jsph.calibrate.common_dt_reduce``), as ``jsph sweep`` runs it.
+(``jsph.sweep.common_dt_reduce``), as ``jsph sweep`` runs it.
 Sequential: one jitted single-member rollout called once per value (each with its own step). Both timed after a warm-up call that compiles them
 (compilation reported separately). Prints and writes benchmarks/results/sweep_<machine>.json with
 wall seconds, member-steps per second and the ratio. Float64.
@@ -32,10 +32,11 @@ def main(argv=None):
     jax.config.update("jax_enable_x64", True)
     import numpy as np
 
-    from jsph.calibrate import batch_params, common_dt_reduce, set_param
+    from jsph.calibrate import set_param
     from jsph.cases import sdd
     from jsph.config import Numerics
     from jsph.step import make_rollout, make_stepper
+    from jsph.sweep import batch_params, common_dt_reduce
 
     vals = [float(v) for v in a.values.split(",")]
     num = Numerics()

@@ -117,10 +117,10 @@ def parse_param(text):
     """``--param`` text 'NAME=V1,V2,...' -> (field name, values as a float64 array).
 
     NAME: an alias (V, cr, Re, D) or a field of :class:`jsph.case.Params`; every value must be a
-    finite number inside the field's range (``jsph.calibrate.PARAM_RANGES``). Raises ValueError
+    finite number inside the field's range (``jsph.sweep.PARAM_RANGES``). Raises ValueError
     naming the parameter and the offending value.
     """
-    from jsph.calibrate import check_sweep_values, resolve_param_name
+    from jsph.sweep import check_sweep_values, resolve_param_name
 
     if "=" not in text:
         raise ValueError(f"--param expects NAME=V1,V2,... (for example V=1,3,10), got {text!r}")
@@ -143,8 +143,8 @@ def parse_param(text):
 def _sweep_cases(args):
     """Resolve and check everything a sweep needs (host only, nothing compiles): the case built
     once per value, the stacked parameters and the configuration."""
-    from jsph.calibrate import PARAM_ALIASES, stack_params
     from jsph.config import check_range, split_overrides
+    from jsph.sweep import PARAM_ALIASES, stack_params
 
     field, values = parse_param(args.param)
     builder, case_kw, numerics, run_kw, merged = _resolve(args.case, args.config, args.set)
@@ -185,8 +185,8 @@ def cmd_sweep(args):
 
     jax.config.update("jax_enable_x64", args.precision == "float64")
     from jsph import io
-    from jsph.calibrate import run_sweep, sweep_checkpoint_arrays, sweep_series
     from jsph.runner import SimulationError, _progress
+    from jsph.sweep import run_sweep, sweep_checkpoint_arrays, sweep_series
 
     field, label, values, case, params, numerics, run_kw, t_end, config = _sweep_cases(args)
     out = args.out or os.path.join("runs", f"sweep_{args.case}_{field}")
@@ -254,7 +254,7 @@ def cmd_sweep(args):
 def _load_sweep_checkpoint(path, config):
     """The SweepResult saved in ``path``; ValueError when it is missing or from another set-up."""
     from jsph import io
-    from jsph.calibrate import sweep_from_checkpoint_arrays
+    from jsph.sweep import sweep_from_checkpoint_arrays
 
     arrays = io.load_checkpoint(path)
     saved = json.loads(str(arrays.pop("config")))

@@ -1,4 +1,4 @@
-"""Batched sweeps (jsph.calibrate.run_sweep / sweep and ``jsph sweep``), float64: the common-dt
+"""Batched sweeps (jsph.sweep.run_sweep / sweep and ``jsph sweep``), float64: the common-dt
 batch against each member run on its own with the batch's dt sequence, a NaN member named, the
 sharded batch against the unsharded one (4 host devices, subprocess), the CLI's sweep.h5 layout,
 and bad --param input rejected before anything compiles."""
@@ -16,12 +16,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jsph import calibrate, cli
-from jsph.calibrate import batch_params, run_sweep, set_param, stack_params
+from jsph import cli
+from jsph import sweep as sweeps
+from jsph.calibrate import set_param
 from jsph.cases.box import build_box
 from jsph.config import Numerics
 from jsph.runner import SimulationError
 from jsph.step import make_stepper
+from jsph.sweep import batch_params, run_sweep, stack_params
 
 WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -138,7 +140,7 @@ SHARDED = textwrap.dedent("""
     import jax
     import numpy as np
     jax.config.update("jax_enable_x64", True)
-    from jsph import calibrate
+    from jsph import sweep as sweeps
     from jsph.cases.box import build_box
     from jsph.config import Numerics
 
@@ -148,12 +150,12 @@ SHARDED = textwrap.dedent("""
     case = build_box("sweep", 3.0, 3.5, 1 / 6, 39.1, walls, gravity=(0.0, -1.0), bodies=disc)
     values = [2.0, 3.0, 5.0, 39.1]
     try:
-        calibrate.sweep(case, Numerics(), 6, "re", values[:3], common_dt=True, shard=True)
+        sweeps.sweep(case, Numerics(), 6, "re", values[:3], common_dt=True, shard=True)
     except ValueError as e:
         out["error"] = str(e)
 
     # record how the batched outputs are laid out over the devices
-    layouts, jit = [], calibrate._jit
+    layouts, jit = [], sweeps._jit
     def spy(fn, sharding):
         f = jit(fn, sharding)
         def call(*args):
@@ -163,13 +165,13 @@ SHARDED = textwrap.dedent("""
                             int(leaf.addressable_shards[0].data.shape[0])])
             return res
         return call
-    calibrate._jit = spy
+    sweeps._jit = spy
     runs = {}
     for key, kw in {"sharded": dict(shard=True, common_dt=True),
                     "plain": dict(shard=False, common_dt=True),
                     "own_dt": dict(shard=False, common_dt=False)}.items():
         n = len(layouts)
-        s, d = calibrate.sweep(case, Numerics(), 6, "re", values, **kw)
+        s, d = sweeps.sweep(case, Numerics(), 6, "re", values, **kw)
         runs[key] = {"r": s.r, "u": s.u, "p": s.p, "dt": d.dt, "t": d.t, "body_x": d.body_x,
                      "body_u": d.body_u, "body_omega": d.body_omega}
         out[key + "_layouts"] = layouts[n:]
@@ -267,7 +269,7 @@ def test_bad_sweep_input_is_rejected_before_compiling(args, message, tmp_path, c
     def never(*a, **k):
         raise AssertionError("run_sweep was reached")
 
-    monkeypatch.setattr(calibrate, "run_sweep", never)
+    monkeypatch.setattr(sweeps, "run_sweep", never)
     assert _cli_sweep(tmp_path, *args) == 2
     err = capsys.readouterr().err
     assert message in err, err
@@ -283,7 +285,7 @@ def test_cli_sweep_interrupted_then_resumed_equals_uninterrupted(tmp_path, capsy
             "--set", "checkpoint_every=1")
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert _cli_sweep(full, *args) == 0, capsys.readouterr().err
-    real = calibrate.run_sweep
+    real = sweeps.run_sweep
 
     def stopped_after_two_chunks(*a, on_chunk=None, **kw):
         seen = []
@@ -296,14 +298,14 @@ def test_cli_sweep_interrupted_then_resumed_equals_uninterrupted(tmp_path, capsy
 
         return real(*a, on_chunk=chunk, **kw)
 
-    monkeypatch.setattr(calibrate, "run_sweep", stopped_after_two_chunks)
+    monkeypatch.setattr(sweeps, "run_sweep", stopped_after_two_chunks)
     capsys.readouterr()
     assert _cli_sweep(cut, *args) == 130
     with h5py.File(cut / "sweep.h5", "r") as f:
         assert f.attrs["status"] == "interrupted"
         assert f["bodies/t"].shape == (2, 5)  # the initial state and the 4 accepted steps
     assert (cut / "sweep_checkpoint.npz").exists()
-    monkeypatch.setattr(calibrate, "run_sweep", real)
+    monkeypatch.setattr(sweeps, "run_sweep", real)
     # another configuration is refused before anything compiles, naming what differs
     assert _cli_sweep(cut, "--param", "V=3,31", *args[2:], "--resume") == 2
     assert "another configuration" in capsys.readouterr().err
