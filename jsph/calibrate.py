@@ -219,7 +219,7 @@ def fit_gauss_newton(
     """Least squares over positive parameters jointly: minimise |residual(values)|^2 by
     Gauss-Newton in theta = log p. ``residual`` takes {name: value} (traced scalars) and returns
     an array; its Jacobian J (M, K) in theta comes from K forward-mode tangents of one pass
-    (``jax.jacfwd``) per iteration, and theta -= (J^T J)^+ J^T r, the step scaled down so that no
+    (``jax.jvp`` under ``jax.vmap``) per iteration, and theta -= (J^T J)^+ J^T r, the step scaled down so that no
     component exceeds ``max_log_step``. Converges in a few evaluations when the model fits (zero
     residual at the optimum), where L-BFGS needs line searches of reverse-mode gradients. Stops
     when the largest |step in theta| falls below ``rtol`` or after ``steps`` iterations.
@@ -238,7 +238,10 @@ def fit_gauss_newton(
 
     @jax.jit
     def lin(th):
-        return res(th), jax.jacfwd(res)(th)
+        """The residual and its Jacobian (M, K) from one primal pass with K tangents."""
+        basis = jnp.eye(th.size, dtype=th.dtype)
+        r, cols = jax.vmap(lambda t: jax.jvp(res, (th,), (t,)), out_axes=(None, 0))(basis)
+        return r, cols.T
 
     hist = []
     for k in range(steps):

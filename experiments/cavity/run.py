@@ -167,11 +167,38 @@ def collect(res_dir):
                 f"largest centreline deviation from Ghia below {tgt} lid speeds", v,
                 bool(v < tgt), resolution={"particles_across": r["resolution"]},
                 n_particles=r["n_particles"], t=r["t_end"]))
+    metrics += observed_orders(rows)
     summary.write_summary(os.path.join(HERE, "summary.json"), "cavity", metrics,
                           precision="float64", device="cpu (2 cores)",
                           wall_seconds=float(sum(r["wall_seconds"] for r in rows)),
                           machine=machine_info())
     plot(rows)
+
+
+def observed_orders(rows):
+    """Observed order of the largest centreline deviation from Ghia (max over u and v) for each
+    scheme and Re run at three or more resolutions: log2 of the ratio of successive deviations
+    (each resolution doubles the last) and the least-squares slope of log deviation against
+    log resolution. Ghia's own tabulation error and a flow not yet steady at t = 20 floor the
+    deviation, so the order is a property of these runs, not of the scheme alone."""
+    out = []
+    for key in sorted({(r["scheme"], int(r["re"])) for r in rows}):
+        runs = sorted([r for r in rows if (r["scheme"], int(r["re"])) == key
+                       and "ghia_max_dev_u" in r and not r["error"]],
+                      key=lambda r: r["resolution"])
+        if len(runs) < 3:
+            continue
+        n = np.array([r["resolution"] for r in runs], float)
+        e = np.array([max(r["ghia_max_dev_u"], r["ghia_max_dev_v"]) for r in runs])
+        slope = -float(np.polyfit(np.log(n), np.log(e), 1)[0])
+        pairs = [float(np.log(e[k] / e[k + 1]) / np.log(n[k + 1] / n[k]))
+                 for k in range(len(n) - 1)]
+        out.append(summary.own_value(
+            f"observed order of the largest deviation from Ghia, {key[0]} Re {key[1]}, "
+            f"{', '.join(str(int(x)) for x in n)} across", slope, "self-convergence",
+            resolution={"particles_across_finest": n[-1]}, n_particles=runs[-1]["n_particles"],
+            successive_orders=pairs, deviations=e.tolist(), t=runs[-1]["t_end"]))
+    return out
 
 
 def plot(rows):
