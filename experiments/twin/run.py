@@ -94,6 +94,12 @@ def write_results_md():
     c2f = os.path.join(RES, "coarse_to_fine_sdd_res6_from_res11.json")
     if os.path.exists(c2f):
         lines += coarse_to_fine_lines(json.load(open(c2f)))
+    else:
+        lines += ["", "`experiments/twin/coarse_to_fine.py` (V of a d/dp 6 model calibrated by "
+                  "Gauss-Newton to our d/dp 11 settling history) has no committed run yet: on "
+                  "this 2-core CPU each Gauss-Newton iteration over the window to t = 30 is a "
+                  "forward-mode pass through about 276 steps of 8508 particles, and the run did "
+                  "not fit beside the other jobs of 2026-12-18."]
     lines += ["", "Figures: `twin_<method>.png` (V and loss per optimiser step)"
               + (", `twin_joint*.png`" if joints else "")
               + (", `coarse_to_fine.png`" if os.path.exists(c2f) else "") + ".", ""]
