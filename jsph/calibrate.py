@@ -198,14 +198,21 @@ def fit_scalar(loss: Callable, init: float, callback: Callable | None = None, **
     """Minimise ``loss(value)`` over one positive scalar: :func:`fit_positive` with one parameter
     (``options``: its steps, method, learning_rate, rtol, linesearch).
     Returns (value, history: list of dicts with step, value, loss, grad_log)."""
+    values, hist = _one_parameter(fit_positive, lambda p: loss(p["value"]), init, callback,
+                                  **options)
+    return values["value"], hist
+
+
+def _one_parameter(fit: Callable, objective: Callable, init: float, callback, **options):
+    """``fit`` (fit_positive or fit_gauss_newton) over the one parameter ``"value"``, its history
+    entries flattened for a scalar: ``value`` for ``values``, the single element of each list."""
     def scalar_entry(h):
-        return {"step": h["step"], "value": h["values"]["value"], "loss": h["loss"],
-                "grad_log": h["grad_log"][0]}
+        out = {k: (v[0] if isinstance(v, list) else v) for k, v in h.items() if k != "values"}
+        return {"value": h["values"]["value"], **out}
 
     cb = None if callback is None else (lambda h: callback(scalar_entry(h)))  # noqa: E731
-    values, hist = fit_positive(lambda p: loss(p["value"]), {"value": init}, callback=cb,
-                                **options)
-    return values["value"], [scalar_entry(h) for h in hist]
+    values, hist = fit(objective, {"value": init}, callback=cb, **options)
+    return values, [scalar_entry(h) for h in hist]
 
 
 def fit_gauss_newton(
@@ -219,10 +226,11 @@ def fit_gauss_newton(
     """Least squares over positive parameters jointly: minimise |residual(values)|^2 by
     Gauss-Newton in theta = log p. ``residual`` takes {name: value} (traced scalars) and returns
     an array; its Jacobian J (M, K) in theta comes from K forward-mode tangents of one pass
-    (``jax.jvp`` under ``jax.vmap``) per iteration, and theta -= (J^T J)^+ J^T r, the step scaled down so that no
-    component exceeds ``max_log_step``. Converges in a few evaluations when the model fits (zero
-    residual at the optimum), where L-BFGS needs line searches of reverse-mode gradients. Stops
-    when the largest |step in theta| falls below ``rtol`` or after ``steps`` iterations.
+    (``jax.jvp`` under ``jax.vmap``) per iteration, and theta -= (J^T J)^+ J^T r, the step
+    scaled down so that no component exceeds ``max_log_step``. Converges in a few evaluations
+    when the model fits (zero residual at the optimum), where L-BFGS needs line searches of
+    reverse-mode gradients. Stops when the largest |step in theta| falls below ``rtol`` or after
+    ``steps`` iterations.
 
     Each history entry also holds ``formal_std_log``: sqrt(diag(s^2 (J^T J)^-1)) with
     s^2 = |r|^2 / (M - K), the standard errors of log p that independent residual noise of
@@ -253,12 +261,13 @@ def fit_gauss_newton(
             raise FloatingPointError(f"Gauss-Newton at {vals}: residual {loss}, diag(J^T J) "
                                      f"{np.diag(jtj)} (the residual must depend on the "
                                      "parameters)")
-        d = -np.linalg.pinv(jtj) @ (jac.T @ r)
+        cov = np.linalg.pinv(jtj)
+        d = -cov @ (jac.T @ r)
         big = float(np.max(np.abs(d)))
         if big > max_log_step:
             d *= max_log_step / big
         dof = max(r.size - len(names), 1)
-        std = np.sqrt(np.maximum(np.diag(np.linalg.pinv(jtj)), 0.0) * loss / dof)
+        std = np.sqrt(np.maximum(np.diag(cov), 0.0) * loss / dof)
         hist.append({"step": k,
                      "values": dict(zip(names, map(float, np.exp(np.asarray(theta))),
                                         strict=True)),
@@ -283,14 +292,9 @@ def fit_scalar_gauss_newton(
     """Least squares over one positive scalar p: :func:`fit_gauss_newton` with one parameter
     (one jvp per iteration). Returns (p, history: list of dicts with step, value,
     loss = |r|^2, step_log, formal_std_log)."""
-    def scalar_entry(h):
-        return {"step": h["step"], "value": h["values"]["value"], "loss": h["loss"],
-                "step_log": h["step_log"][0], "formal_std_log": h["formal_std_log"][0]}
-
-    cb = None if callback is None else (lambda h: callback(scalar_entry(h)))  # noqa: E731
-    values, hist = fit_gauss_newton(lambda p: residual(p["value"]), {"value": init}, steps=steps,
-                                    rtol=rtol, max_log_step=max_log_step, callback=cb)
-    return values["value"], [scalar_entry(h) for h in hist]
+    values, hist = _one_parameter(fit_gauss_newton, lambda p: residual(p["value"]), init,
+                                  callback, steps=steps, rtol=rtol, max_log_step=max_log_step)
+    return values["value"], hist
 
 
 # ----------------------------------------------------------------------------------------------
