@@ -52,3 +52,39 @@ def taylor_green_velocity(x, t, re):
 def taylor_green_decay(t, re):
     """Peak-speed decay factor exp(-8 pi^2 t / Re) of :func:`taylor_green_velocity`."""
     return float(np.exp(-8.0 * np.pi**2 * t / re))
+
+
+def duct_startup(y, z, t, width, height, force, nu, n_terms=80):
+    """Start-up from rest of the flow along x in a rectangular duct [0, width] x [0, height] (y, z)
+    with no-slip walls, driven by a uniform body force F per unit mass:
+
+    u(y, z, t) = sum_{m, n odd} 16 F / (pi^2 m n nu lam_mn) sin(m pi y / a) sin(n pi z / b)
+                 (1 - exp(-nu lam_mn t)),   lam_mn = pi^2 (m^2 / a^2 + n^2 / b^2)
+
+    (the double sine series of the forced heat equation, e.g. White, Viscous Fluid Flow, sec 3-3;
+    t -> infinity gives the steady series). ``n_terms`` odd terms per direction: the coefficients
+    fall as 1 / (m n (m^2 + n^2)), 80 of them leave < 1e-6 of the peak."""
+    y = np.asarray(y, dtype=float)
+    z = np.asarray(z, dtype=float)
+    u = np.zeros(np.broadcast(y, z).shape)
+    odd = 2 * np.arange(n_terms) + 1
+    sy = np.sin(np.multiply.outer(y, odd) * np.pi / width)  # (..., M)
+    sz = np.sin(np.multiply.outer(z, odd) * np.pi / height)
+    lam = np.pi**2 * (odd[:, None] ** 2 / width**2 + odd[None, :] ** 2 / height**2)
+    coef = 16.0 * force / (np.pi**2 * odd[:, None] * odd[None, :] * nu * lam)
+    coef = coef * (1.0 - np.exp(-nu * lam * t))
+    u = u + np.einsum("...m,mn,...n->...", sy, coef, sz)
+    return u
+
+
+def duct_centre_speed(width=1.0, height=1.0, force=1.0, nu=1.0):
+    """Steady centre-line speed of :func:`duct_startup` (0.07367 F a^2 / nu for a square duct)."""
+    return float(duct_startup(0.5 * width, 0.5 * height, np.inf, width, height, force, nu))
+
+
+def taylor_green_velocity_3d(x, t, re):
+    """The Taylor-Green vortex of :func:`taylor_green_velocity` extruded along z (w = 0): an exact
+    solution of the 3-D incompressible Navier-Stokes equations with the same decay. x: (M, 3)."""
+    x = np.asarray(x, dtype=float)
+    uv = taylor_green_velocity(x[:, :2], t, re)
+    return np.concatenate([uv, np.zeros((len(x), 1))], axis=1)

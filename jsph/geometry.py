@@ -14,13 +14,34 @@ MIN_RINGS = 3
 
 
 def lattice(lo, hi, dp):
-    """Cell-centred Cartesian lattice filling the rectangle [lo, hi] at spacing dp, (M, 2)."""
-    nx = int(round((hi[0] - lo[0]) / dp))
-    ny = int(round((hi[1] - lo[1]) / dp))
-    xs = lo[0] + (np.arange(nx) + 0.5) * dp
-    ys = lo[1] + (np.arange(ny) + 0.5) * dp
-    X, Y = np.meshgrid(xs, ys, indexing="xy")
-    return np.stack([X.ravel(), Y.ravel()], axis=-1)
+    """Cell-centred Cartesian lattice filling the box [lo, hi] (2-D or 3-D) at spacing dp, (M, d),
+    x varying fastest."""
+    axes = [lo_k + (np.arange(int(round((hi_k - lo_k) / dp))) + 0.5) * dp
+            for lo_k, hi_k in zip(lo, hi, strict=True)]
+    grids = np.meshgrid(*axes[::-1], indexing="ij")  # last axis slowest, x fastest
+    return np.stack([g.ravel() for g in grids[::-1]], axis=-1)
+
+
+def wall_shell(box, dp, n_layers, walled_lo, walled_hi):
+    """Dummy wall particles outside the box [0, L_1] x ... x [0, L_d] on its walled faces.
+
+    walled_lo, walled_hi: (d,) bools, the faces x_k = 0 and x_k = L_k that are walls. Edge and
+    corner blocks are filled where their faces are walls, and belong to the face of the lowest
+    axis they lie outside of (in 2-D the corner blocks go to the left/right walls, so a moving
+    lid ends at the corners). Returns (M, d) positions and (M,) face labels 2 k (low face of
+    axis k) or 2 k + 1 (high face)."""
+    box = np.asarray(box, float)
+    t = n_layers * dp
+    lo = np.where(walled_lo, -t, 0.0)
+    hi = box + np.where(walled_hi, t, 0.0)
+    pts = lattice(lo, hi, dp)
+    inside = np.all((pts > 0) & (pts < box), axis=1)
+    pts = pts[~inside]
+    face = np.full(len(pts), -1)
+    for k in range(len(box)):
+        for side, out in ((0, pts[:, k] < 0), (1, pts[:, k] > box[k])):
+            face[out & (face < 0)] = 2 * k + side
+    return pts, face
 
 
 def wall_layers(box, dp, n_layers, walled):
@@ -29,22 +50,8 @@ def wall_layers(box, dp, n_layers, walled):
     walled: dict side -> bool for 'left', 'right', 'bottom', 'top'. Corners are filled where both
     adjacent sides are walls. Returns (M, 2) positions and (M,) side labels (0 l, 1 r, 2 b, 3 t).
     """
-    lx, ly = float(box[0]), float(box[1])
-    t = n_layers * dp
-    x_lo = -t if walled["left"] else 0.0
-    x_hi = lx + t if walled["right"] else lx
-    y_lo = -t if walled["bottom"] else 0.0
-    y_hi = ly + t if walled["top"] else ly
-    pts = lattice((x_lo, y_lo), (x_hi, y_hi), dp)
-    inside = (pts[:, 0] > 0) & (pts[:, 0] < lx) & (pts[:, 1] > 0) & (pts[:, 1] < ly)
-    pts = pts[~inside]
-    side = np.full(len(pts), -1)
-    # corner blocks belong to the left/right walls (a moving lid ends at the corners)
-    side[pts[:, 0] < 0] = 0
-    side[pts[:, 0] > lx] = 1
-    side[(pts[:, 1] < 0) & (side < 0)] = 2
-    side[(pts[:, 1] > ly) & (side < 0)] = 3
-    return pts, side
+    return wall_shell(box[:2], dp, n_layers, (walled["left"], walled["bottom"]),
+                      (walled["right"], walled["top"]))
 
 
 def disc_particles(center, radius, dp):
@@ -128,7 +135,7 @@ def inside_ellipse(points, center, a, b, angle):
 
 def box_wall_normals(positions, kind, box, periodic):
     """Unit normal into the box of each wall particle (from the particle to its nearest point of
-    the box; corner blocks get the diagonal), 0 for the other particles. numpy (N, 2)."""
+    the box; corner blocks get the diagonal), 0 for the other particles. numpy (N, d)."""
     from jsph.phases import WALL
 
     r = np.asarray(positions, float)

@@ -5,7 +5,7 @@ HDF5 layout of ``output.h5``::
 
     /particles/kind (N,) int, /particles/body (N,) int       static per-particle labels
     /frames/time (F,), /frames/step (F,)                     one entry per saved frame
-    /frames/position (F, N, 2), /frames/velocity (F, N, 2), /frames/pressure (F, N)
+    /frames/position (F, N, d), /frames/velocity (F, N, d) (d = 2 or 3), /frames/pressure (F, N)
     /series/{t, dt, cg_residual, cg_iterations, visc_residual, div_max, u_max} (S,)
                                                              one entry per step (cg_iterations
                                                              -1: not counted; visc_residual 0:
@@ -47,8 +47,10 @@ def _append(ds, values):
     ds[old:] = values
 
 
-def create_output(path, kind, body, n_bodies, config: dict, summary: dict, dtype=np.float64):
-    """Create a fresh ``output.h5`` (written to a temporary name, then renamed)."""
+def create_output(path, kind, body, n_bodies, config: dict, summary: dict, dtype=np.float64,
+                  dim: int = 2):
+    """Create a fresh ``output.h5`` (written to a temporary name, then renamed) for ``dim``-D
+    positions and velocities."""
     n = len(kind)
     tmp = str(path) + ".tmp"
     with h5py.File(tmp, "w") as f:
@@ -60,10 +62,10 @@ def create_output(path, kind, body, n_bodies, config: dict, summary: dict, dtype
         fr = f.create_group("frames")
         fr.create_dataset("time", (0,), maxshape=(None,), dtype=dtype)
         fr.create_dataset("step", (0,), maxshape=(None,), dtype=np.int64)
-        fr.create_dataset("position", (0, n, 2), maxshape=(None, n, 2), dtype=dtype,
-                          chunks=(1, n, 2))
-        fr.create_dataset("velocity", (0, n, 2), maxshape=(None, n, 2), dtype=dtype,
-                          chunks=(1, n, 2))
+        fr.create_dataset("position", (0, n, dim), maxshape=(None, n, dim), dtype=dtype,
+                          chunks=(1, n, dim))
+        fr.create_dataset("velocity", (0, n, dim), maxshape=(None, n, dim), dtype=dtype,
+                          chunks=(1, n, dim))
         fr.create_dataset("pressure", (0, n), maxshape=(None, n), dtype=dtype, chunks=(1, n))
         s = f.create_group("series")
         for k in SERIES:
@@ -139,19 +141,20 @@ def read_output(path) -> dict:
 def write_xdmf(h5_path, xdmf_path=None):
     """Write an XDMF 3 index of the particle frames so ParaView opens ``output.h5`` directly.
 
-    One temporal collection of Polyvertex grids; Geometry XY from /frames/position; attributes
-    u, v (velocity components), pressure, kind and body, each a HyperSlab of the HDF5 datasets.
+    One temporal collection of Polyvertex grids; Geometry XY (2-D) or XYZ (3-D) from
+    /frames/position; attributes u, v (and w in 3-D: the velocity components), pressure, kind and
+    body, each a HyperSlab of the HDF5 datasets.
     """
     h5_path = str(h5_path)
     xdmf_path = xdmf_path or os.path.splitext(h5_path)[0] + ".xdmf"
     name = os.path.basename(h5_path)
     with h5py.File(h5_path, "r") as f:
-        nf, n = f["frames"]["position"].shape[:2]
+        nf, n, dim = f["frames"]["position"].shape
         times = f["frames"]["time"][()]
         prec = f["frames"]["position"].dtype.itemsize
     grids = []
 
-    def hs(k, ds, comp=None, comps=2):
+    def hs(k, ds, comp=None, comps=dim):
         """HyperSlab of frame k of /frames/ds (component comp of a vector dataset)."""
         if comp is None and ds != "position":
             sel = f"{k} 0 1 1 1 {n}"
@@ -186,8 +189,9 @@ def write_xdmf(h5_path, xdmf_path=None):
         grids.append(
             f'<Grid Name="frame{k}" GridType="Uniform"><Time Value="{times[k]:.9g}"/>'
             f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>'
-            f'<Geometry GeometryType="XY">{hs(k, "position")}</Geometry>'
-            + scalar("u", hs(k, "velocity", 0)) + scalar("v", hs(k, "velocity", 1))
+            f'<Geometry GeometryType="{"XYZ" if dim == 3 else "XY"}">{hs(k, "position")}'
+            '</Geometry>'
+            + "".join(scalar(c, hs(k, "velocity", m)) for m, c in enumerate("uvw"[:dim]))
             + scalar("pressure", hs(k, "pressure")) + label("kind") + label("body")
             + "</Grid>"
         )

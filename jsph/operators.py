@@ -2,7 +2,8 @@
 
 Contract: every function takes a :class:`jsph.pairs.Pairs` and per-particle arrays of length N and
 returns per-particle arrays; sums run over pairs with :func:`jsph.pairs.pair_sum` (a row sum in
-the time step's row layout, ``segment_sum`` otherwise). Tensors are (N, 2, 2).
+the time step's row layout, ``segment_sum`` otherwise). Every operator works in two and three
+dimensions: vectors are (N, d) and tensors (N, d, d), d read from the pairs (``Pairs.dim``).
 """
 
 from __future__ import annotations
@@ -12,18 +13,27 @@ import jax.numpy as jnp
 from jsph import kernels
 from jsph.pairs import Pairs, pair_sum
 
-LAPLACIAN_CONSTANT = 8.0  # 2 (dim + 2) in 2-D; fixed by exactness on quadratic fields (tests)
+
+def laplacian_constant(dim: int) -> float:
+    """2 (d + 2): 8 in 2-D (eqs 14-15, PARAMETERS.md), 10 in 3-D.
+
+    Taylor-expanding f_j about r_i, the pair sum of eq (15) picks up the fourth kernel moment
+    sum_j x^k x^l x^m x^n F_ij / (psi_j r^2), which for an isotropic kernel is
+    -(d^kl d^mn + d^km d^ln + d^kn d^lm) / (d + 2) times the second moment; contracting with the
+    Hessian gives div(grad f) (2 + a^kk) / (2 (d + 2)) of the sum. Exactness on quadratic fields
+    on a lattice in 2-D and 3-D is tested."""
+    return 2.0 * (dim + 2)
 
 
 def number_density(pairs: Pairs, n: int, h):
     """psi_i = sum_j W_ij including the self term W(0) (section 2.2, below eq 6). Shape (N,)."""
-    return pair_sum(pairs, pairs.w, n) + kernels.quintic_w(0.0, h)
+    return pair_sum(pairs, pairs.w, n) + kernels.quintic_w(0.0, h, pairs.dim)
 
 
 def correction_tensor(pairs: Pairs, psi):
     """a_i^{kl} = sum_j r_ji^k dW_ij/dx_i^l / psi_j (eq 17, built with r_ji so a = I on a lattice).
 
-    Returns (N, 2, 2).
+    Returns (N, d, d).
     """
     n = psi.shape[0]
     vals = -pairs.x_ij[:, :, None] * pairs.grad_w[:, None, :] / psi[pairs.j][:, None, None]
@@ -46,11 +56,34 @@ def invert_2x2(a):
     return jnp.where(ok[:, None, None], inv, eye)
 
 
+def invert_3x3(a):
+    """Inverse of a stack of 3x3 matrices by the adjugate, (N, 3, 3); identity where singular."""
+    c0 = jnp.cross(a[:, 1], a[:, 2])  # rows of the cofactor matrix (transposed adjugate)
+    c1 = jnp.cross(a[:, 2], a[:, 0])
+    c2 = jnp.cross(a[:, 0], a[:, 1])
+    det = jnp.sum(a[:, 0] * c0, axis=-1)
+    ok = jnp.abs(det) > 1e-8
+    det = jnp.where(ok, det, 1.0)
+    inv = jnp.stack([c0, c1, c2], axis=-1) / det[:, None, None]
+    eye = jnp.broadcast_to(jnp.eye(3, dtype=a.dtype), a.shape)
+    return jnp.where(ok[:, None, None], inv, eye)
+
+
+def invert_correction(a):
+    """Inverse of the correction tensors of eq (17), (N, d, d) for d = 2 or 3 (closed forms)."""
+    d = a.shape[-1]
+    if d == 2:
+        return invert_2x2(a)
+    if d == 3:
+        return invert_3x3(a)
+    raise ValueError(f"correction tensors must be 2x2 or 3x3, got {d}x{d}")
+
+
 def gradient(pairs: Pairs, f, psi, a_inv, pair_weight=None):
     """Corrected gradient of a scalar field (eq 13): (grad f)_i = a_i^{-T} sum_j (f_j - f_i) grad W / psi_j.
 
-    f: (N,); a_inv: (N, 2, 2); optional pair_weight (P,) multiplies each pair (0 drops it, which
-    is how walls impose zero normal gradient of pressure). Returns (N, 2).
+    f: (N,); a_inv: (N, d, d); optional pair_weight (P,) multiplies each pair (0 drops it, which
+    is how walls impose zero normal gradient of pressure). Returns (N, d).
     """
     n = f.shape[0]
     df = (f[pairs.j] - f[pairs.i]) / psi[pairs.j]
@@ -61,7 +94,7 @@ def gradient(pairs: Pairs, f, psi, a_inv, pair_weight=None):
 
 
 def velocity_gradient(pairs: Pairs, u, psi, a_inv):
-    """Corrected velocity gradient G_i^{mk} = du^m/dx^k (eq 13 applied per component). (N, 2, 2)."""
+    """Corrected velocity gradient G_i^{mk} = du^m/dx^k (eq 13 applied per component). (N, d, d)."""
     n = u.shape[0]
     du = (u[pairs.j] - u[pairs.i]) / psi[pairs.j][:, None]
     b = pair_sum(pairs, du[:, :, None] * pairs.grad_w[:, None, :], n)  # B^{ml}
@@ -71,7 +104,7 @@ def velocity_gradient(pairs: Pairs, u, psi, a_inv):
 def divergence(pairs: Pairs, u, psi, a_inv):
     """Corrected velocity divergence (eq 13 contracted): trace of :func:`velocity_gradient`. (N,)."""
     g = velocity_gradient(pairs, u, psi, a_inv)
-    return g[:, 0, 0] + g[:, 1, 1]
+    return jnp.trace(g, axis1=1, axis2=2)
 
 
 def harmonic_mean(phi_i, phi_j):
@@ -80,15 +113,15 @@ def harmonic_mean(phi_i, phi_j):
 
 
 def laplacian_factor(a):
-    """8 / (2 + a^kk) of eq (15), shape (N,)."""
-    return LAPLACIAN_CONSTANT / (2.0 + a[:, 0, 0] + a[:, 1, 1])
+    """2 (d + 2) / (2 + a^kk) of eq (15) (8 / (2 + a^kk) in 2-D), shape (N,)."""
+    return laplacian_constant(a.shape[-1]) / (2.0 + jnp.trace(a, axis1=1, axis2=2))
 
 
 def scalar_laplacian(pairs: Pairs, f, phi, psi, a):
     """div(phi grad f) for a scalar field (eq 15 with eq 16):
 
     div(phi grad f)_i [2 + a^kk] = 8 sum_j phi_ij / psi_j (f_i - f_j) x_ij . grad W_ij / r_ij^2.
-    f, phi, psi: (N,); a: (N, 2, 2). Returns (N,).
+    f, phi, psi: (N,); a: (N, d, d). Returns (N,).
     """
     n = f.shape[0]
     phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
@@ -103,7 +136,7 @@ def vector_laplacian(pairs: Pairs, u, phi, psi, a, pair_weight=None):
     component by component, which is exact for quadratic fields on a lattice (tests) and reduces
     to the viscous term of eq (21) for incompressible flow with piecewise-constant viscosity.
     ``pair_weight`` (P,) multiplies each pair: the stepper passes 0 for pairs inside one rigid body
-    (see :func:`rigid_pair_weight`). u: (N, 2) -> (N, 2).
+    (see :func:`rigid_pair_weight`). u: (N, d) -> (N, d).
     """
     n = u.shape[0]
     phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
@@ -123,12 +156,12 @@ def vector_laplacian_central(pairs: Pairs, u, phi, psi, a_inv, pair_weight=None)
     rigid relative motion and, summed over particles, is the divergence of a symmetric stress: with
     variable phi it is consistent with div(phi (grad u + grad u^T)) for div u = 0 (the Laplacian
     plus 2 grad div u with constant phi). On a Cartesian lattice its fourth kernel moment is not
-    isotropic, an error of about 5 % on the lattice (tests). u: (N, 2); a_inv: (N, 2, 2).
-    Returns (N, 2).
+    isotropic, an error of about 5 % on the lattice (tests). The 8 is 2 (d + 2) in d dimensions
+    (:func:`laplacian_constant`). u: (N, d); a_inv: (N, d, d). Returns (N, d).
     """
     n = u.shape[0]
     phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
-    coef = LAPLACIAN_CONSTANT * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
+    coef = laplacian_constant(pairs.dim) * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
     if pair_weight is not None:
         coef = coef * pair_weight
     proj = jnp.sum((u[pairs.i] - u[pairs.j]) * pairs.x_ij, axis=-1)
@@ -141,11 +174,11 @@ def vector_laplacian_hybrid(pairs: Pairs, u, phi, psi, a, a_inv, central_rows,
     """Row i of :func:`vector_laplacian_central` where ``central_rows`` (N,) bool, of
     :func:`vector_laplacian` elsewhere, in one pass over the pairs: each row takes one form, so
     its pair terms are computed in that form only and summed once (the same values, summed in
-    the same order, as the two functions give). u: (N, 2) -> (N, 2)."""
+    the same order, as the two functions give). u: (N, d) -> (N, d)."""
     n = u.shape[0]
     phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
     coef = phi_ij / psi[pairs.j] * pairs.f_ij
-    coef_c = LAPLACIAN_CONSTANT * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
+    coef_c = laplacian_constant(pairs.dim) * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
     if pair_weight is not None:
         coef = coef * pair_weight
         coef_c = coef_c * pair_weight
@@ -159,7 +192,7 @@ def vector_laplacian_hybrid(pairs: Pairs, u, phi, psi, a, a_inv, central_rows,
 
 
 def vector_laplacian_diagonal(pairs: Pairs, phi, psi, a, pair_weight=None):
-    """d L_i^m / d u_i^m of :func:`vector_laplacian` (the same for both components). (N, 2).
+    """d L_i^m / d u_i^m of :func:`vector_laplacian` (the same for every component). (N, d).
 
     Only the explicit u_i of the pair differences; a neighbour whose own value depends on u_i
     (an extrapolated wall velocity) is not counted. Used to precondition the implicit viscous
@@ -169,15 +202,15 @@ def vector_laplacian_diagonal(pairs: Pairs, phi, psi, a, pair_weight=None):
     if pair_weight is not None:
         coef = coef * pair_weight
     d = laplacian_factor(a) * pair_sum(pairs, coef, n)
-    return jnp.stack([d, d], axis=-1)
+    return jnp.broadcast_to(d[:, None], (n, pairs.dim))
 
 
 def vector_laplacian_central_diagonal(pairs: Pairs, phi, psi, a_inv, pair_weight=None):
     """d L_i^m / d u_i^m of :func:`vector_laplacian_central`:
-    sum_l (8 sum_j phi_ij / psi_j F_ij / r_ij^2 x_ij^m x_ij^l) a_inv_i^{lm}. (N, 2). Same caveat
+    sum_l (8 sum_j phi_ij / psi_j F_ij / r_ij^2 x_ij^m x_ij^l) a_inv_i^{lm}. (N, d). Same caveat
     as :func:`vector_laplacian_diagonal`."""
     n = psi.shape[0]
-    coef = (LAPLACIAN_CONSTANT * harmonic_mean(phi[pairs.i], phi[pairs.j]) / psi[pairs.j]
+    coef = (laplacian_constant(pairs.dim) * harmonic_mean(phi[pairs.i], phi[pairs.j]) / psi[pairs.j]
             * pairs.f_ij / pairs.r**2)
     if pair_weight is not None:
         coef = coef * pair_weight
@@ -205,7 +238,8 @@ def shifting_displacement(pairs: Pairs, n: int, u_max, dt, zeta, movable, cap=No
     """Artificial particle displacement (eq 20, Xu et al. 2009):
 
     dr_i = zeta * max_k |u_k| * sum_j (x_ij / r_ij^3) r_av,i^2 * dt, with r_av,i = sum_j r_ij / J_n,
-    applied only where ``movable`` (fluid particles). Returns (N, 2).
+    applied only where ``movable`` (fluid particles). The same form in 3-D (Xu et al. write it
+    for any dimension). Returns (N, d).
 
     ``cap`` (optional, beyond the paper): |dr_i| is bounded by ``cap * r_av,i``. The sum grows as
     1 / r^3 when two particles approach, so on a disordered set a few particles get shifts of

@@ -66,7 +66,8 @@ class Pairs(eqx.Module):
     """Geometry of all candidate pairs (length = neighbour-list capacity P).
 
     i, j: (P,) int particle indices (padded pairs point at N and have mask False);
-    x_ij: (P, 2) minimum-image r_i - r_j; r: (P,) |x_ij| (1 on masked pairs);
+    x_ij: (P, d) minimum-image r_i - r_j (d = 2 or 3, the positions' dimension);
+    r: (P,) |x_ij| (1 on masked pairs);
     mask: (P,) bool, True for 0 < r < 3h; w, dw: quintic W and dW/dr; wc: cubic W (colour, eq 6);
     overflow: () bool, the compacted buffer (or a row) was too small; sorted: i is non-decreasing;
     width: slots per row in the row layout (then i = repeat(arange(N), width)), None otherwise.
@@ -85,8 +86,13 @@ class Pairs(eqx.Module):
     width: int | None = eqx.field(static=True, default=None)
 
     @property
+    def dim(self) -> int:
+        """The space dimension d (static: the last axis of x_ij)."""
+        return int(self.x_ij.shape[-1])
+
+    @property
     def grad_w(self):
-        """grad_i W_ij = dW/dr x_ij / r, shape (P, 2)."""
+        """grad_i W_ij = dW/dr x_ij / r, shape (P, d)."""
         return (self.dw / self.r)[:, None] * self.x_ij
 
     @property
@@ -167,12 +173,12 @@ def _cell_list_fns(box: tuple, cell_size: float, multiplier: float):
     return partition.cell_list(np.asarray(box, dtype=np.float64), cell_size, multiplier)
 
 
-def support_capacity(max_occupancy: int, h, skin, slack: float = 1.1) -> int:
+def support_capacity(max_occupancy: int, h, skin, slack: float = 1.1, dim: int = 2) -> int:
     """Static size of the compacted in-support pair buffer for a neighbour list of
-    ``max_occupancy`` slots: the area ratio (3h)^2 / (3h + skin)^2 of the slots, times ``slack``
-    (``Numerics.row_slack``, default 1.1)."""
+    ``max_occupancy`` slots: the area (2-D) or volume (3-D) ratio (3h)^d / (3h + skin)^d of the
+    slots, times ``slack`` (``Numerics.row_slack``, default 1.1)."""
     cut = 3.0 * h
-    frac = (cut / (cut + skin)) ** 2
+    frac = (cut / (cut + skin)) ** dim
     return int(max_occupancy * min(1.0, slack * frac)) + 1
 
 
@@ -197,7 +203,7 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None,
     the in-support pairs of its row is its slot). ``overflow`` is set when they do not fit, and
     the host then reallocates.
     """
-    n = positions.shape[0]
+    n, dim = positions.shape
     i, j = idx[1], idx[0]
     support = kernels.QUINTIC_SUPPORT * h
 
@@ -232,9 +238,9 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None,
         ii, jj, x_ij, r2, mask = geo(ci, cj)
     r = jnp.sqrt(jnp.where(mask, r2, 1.0))  # double-where: finite gradients at r = 0 / padding
     x_ij = jnp.where(mask[:, None], x_ij, 0.0)
-    w = jnp.where(mask, kernels.quintic_w(r, h), 0.0)
-    dw = jnp.where(mask, kernels.quintic_dw(r, h), 0.0)
-    wc = jnp.where(mask, kernels.cubic_w(r, h), 0.0)
+    w = jnp.where(mask, kernels.quintic_w(r, h, dim), 0.0)
+    dw = jnp.where(mask, kernels.quintic_dw(r, h, dim), 0.0)
+    wc = jnp.where(mask, kernels.cubic_w(r, h, dim), 0.0)
     return Pairs(i=ii, j=jj, x_ij=x_ij, r=r, mask=mask, w=w, dw=dw, wc=wc, overflow=overflow,
                  sorted=capacity is not None or width is not None, width=width)
 

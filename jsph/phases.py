@@ -20,7 +20,7 @@ def color_function(pairs: Pairs, indicator, h):
     indicator: (N,) c_hat in {0, 1}; the sum includes the particle itself. Returns (N,).
     """
     n = indicator.shape[0]
-    w0 = kernels.cubic_w(0.0, h)
+    w0 = kernels.cubic_w(0.0, h, pairs.dim)
     num = pair_sum(pairs, pairs.wc * indicator[pairs.j], n) + w0 * indicator
     den = pair_sum(pairs, pairs.wc, n) + w0
     return num / den
@@ -55,7 +55,7 @@ def body_colors(pairs: Pairs, kind, body, h):
     For a fluid or wall particle the own-body colour is 0 and "other" is the total solid colour.
     """
     n = kind.shape[0]
-    w0 = kernels.cubic_w(0.0, h)
+    w0 = kernels.cubic_w(0.0, h, pairs.dim)
     solid_j = kind[pairs.j] == SOLID
     same = solid_j & (body[pairs.j] == body[pairs.i]) & (kind[pairs.i] == SOLID)
     other = solid_j & ~same
@@ -69,5 +69,5 @@ def wall_color(pairs: Pairs, kind, h):
     """Colour of the wall particles at each particle, sum_j W_ij [j wall] / (sum_j W_ij + W(0))
     with the cubic kernel (the normalisation of :func:`body_colors`). (N,)."""
     n = kind.shape[0]
-    den = pair_sum(pairs, pairs.wc, n) + kernels.cubic_w(0.0, h)
+    den = pair_sum(pairs, pairs.wc, n) + kernels.cubic_w(0.0, h, pairs.dim)
     return pair_sum(pairs, pairs.wc * (kind[pairs.j] == WALL), n) / den

@@ -242,7 +242,7 @@ def run_case(
                                        max_occupancy=int(initial_capacity),
                                        reference_position=nbrs.reference_position + 1e3)
         io.create_output(h5, case.kind, case.body, case.n_bodies, config, case.summary(),
-                         dtype=np.asarray(state.r).dtype)
+                         dtype=np.asarray(state.r).dtype, dim=int(case.positions.shape[1]))
         io.append_frame(h5, float(state.t), int(state.step), state.r, state.u, state.p)
         chunk = 0
         ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk)

@@ -148,7 +148,7 @@ def case_arrays(case: Case) -> CaseArrays:
     particles; floats in the default JAX float dtype)."""
     nb = case.n_bodies
     ref = (np.stack([case.positions[case.body == b][0] for b in range(nb)]) if nb
-           else np.zeros((0, 2)))
+           else np.zeros((0, case.positions.shape[1])))
     zeros = np.zeros(nb)
     f = lambda x: jnp.asarray(np.asarray(x, float), jnp.result_type(float))  # noqa: E731
     return CaseArrays(
@@ -226,7 +226,13 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     support = 3.0 * h
     skin = numerics.skin * dp
     nb = case.n_bodies
-    n = case.n
+    n, dim = case.positions.shape
+    if dim not in (2, 3):
+        raise ValueError(f"case {case.name!r}: positions have shape {case.positions.shape}; "
+                         "allowed (N, 2) or (N, 3)")
+    if dim == 3 and nb:
+        raise ValueError(f"case {case.name!r} has {nb} rigid bodies in 3-D; the rigid-body "
+                         "constraint (eqs 9-12) is implemented in 2-D only so far")
     box = np.asarray(case.box, dtype=float)
     periodic = np.asarray(case.periodic, dtype=bool)
     # Walled directions are padded by more than the cutoff so the periodic minimum image of
@@ -256,7 +262,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     wall_u = arrays.wall_velocity
     box_j = jnp.asarray(box)
     per_j = jnp.asarray(periodic)
-    psi_lattice = 1.0 / dp**2
+    psi_lattice = 1.0 / dp**dim  # the lattice number density
     interp = numerics.interpolation
     gamma = numerics.gamma
 
@@ -264,14 +270,14 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return jnp.where(per_j, jnp.mod(r, box_j), r)
 
     def geometry(r, nbrs):
-        cap = support_capacity(int(nbrs.idx.shape[1]), h, skin, numerics.row_slack)
+        cap = support_capacity(int(nbrs.idx.shape[1]), h, skin, numerics.row_slack, dim)
         return pair_geometry(r, nbrs.idx, displacement, h, width=row_width(cap, n))
 
     def kernel_sums(pairs):
         psi = operators.number_density(pairs, n, h)
         psi = jnp.where(kind == WALL, psi_lattice, psi)  # wall volumes: the lattice value
         a = operators.correction_tensor(pairs, psi)
-        return psi, a, operators.invert_2x2(a)
+        return psi, a, operators.invert_correction(a)
 
     def properties(pairs, params: Params):
         """Interpolated density and viscosity (eqs 6-8), in units of rho_f and mu_f."""
@@ -488,8 +494,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         if body_shift is not None:
             if not nb:
                 raise ValueError("body_shift given but the case has no bodies")
-            if jnp.shape(body_shift) != (nb, 2):
-                raise ValueError(f"body_shift must have shape ({nb}, 2), got "
+            if jnp.shape(body_shift) != (nb, dim):
+                raise ValueError(f"body_shift must have shape ({nb}, {dim}), got "
                                  f"{jnp.shape(body_shift)}")
         use = arrays if arrays_in is None else arrays_in
         if nbrs is None:
@@ -514,8 +520,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             bx = rigid.body_centroids(r, psi, body, nb, ref, displacement)
             u, bu, bo = rigid.apply_rigidity(r, u, psi, kind, body, nb, bx, displacement)
         else:
-            bx = jnp.zeros((0, 2), dtype)
-            bu = jnp.zeros((0, 2), dtype)
+            bx = jnp.zeros((0, dim), dtype)
+            bu = jnp.zeros((0, dim), dtype)
             bo = jnp.zeros((0,), dtype)
         return State(
             r=r, u=u, p=jnp.zeros(n, dtype), rho=rho, mu=mu, t=jnp.zeros((), dtype),

@@ -26,6 +26,8 @@ SMALL = {
     "couette": ["resolution=10"],
     "taylor_green": ["resolution=16", "time_scheme=midpoint"],
     "cavity": ["resolution=16", "time_scheme=midpoint", "wall_pressure=extrapolated"],
+    "duct": ["resolution=10"],
+    "taylor_green_3d": ["resolution=16"],
 }
 
 

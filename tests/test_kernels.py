@@ -18,27 +18,34 @@ KERNELS = {
 }
 
 
-def _radial_integral(w, support, h, n_gauss=8):
-    """2 pi int_0^{support h} W(r) r dr by Gauss-Legendre on each polynomial piece [k h, (k+1) h].
+def _radial_integral(w, support, h, dim=2, n_gauss=8):
+    """int W dV over the support: 2 pi int W r dr (2-D) or 4 pi int W r^2 dr (3-D), by
+    Gauss-Legendre on each polynomial piece [k h, (k+1) h].
 
-    On each piece r W(r) is a polynomial of degree <= 6, which an 8-point rule integrates exactly,
-    so the only error left is rounding (~1e-15).
+    On each piece r^(dim-1) W(r) is a polynomial of degree <= 7, which an 8-point rule integrates
+    exactly, so the only error left is rounding (~1e-15).
     """
     x, wt = np.polynomial.legendre.leggauss(n_gauss)
     total = 0.0
     for k in range(int(support)):
         a, b = k * h, (k + 1) * h
         r = 0.5 * (b - a) * x + 0.5 * (a + b)
-        total += 0.5 * (b - a) * np.sum(wt * r * np.asarray(w(jnp.asarray(r), h)))
-    return 2.0 * np.pi * total
+        total += 0.5 * (b - a) * np.sum(wt * r ** (dim - 1) * np.asarray(w(jnp.asarray(r), h, dim)))
+    return (2.0 if dim == 2 else 4.0) * np.pi * total
 
 
+@pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("name", KERNELS)
-def test_normalisation_radial_quadrature(name):
+def test_normalisation_radial_quadrature(name, dim):
     w, _, support = KERNELS[name]
     # Exact quadrature of a piecewise polynomial: 1e-12 leaves a wide margin over rounding (measured
     # |I - 1| ~ 1e-16) and is far inside the 1e-6 the normalisation constants must meet.
-    assert abs(_radial_integral(w, support, H) - 1.0) < 1e-12
+    assert abs(_radial_integral(w, support, H, dim) - 1.0) < 1e-12
+
+
+def test_dimension_outside_two_and_three_is_refused():
+    with pytest.raises(ValueError, match="dim = 4"):
+        kernels.quintic_w(jnp.asarray(0.5), H, 4)
 
 
 @pytest.mark.parametrize("name", KERNELS)

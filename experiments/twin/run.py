@@ -96,10 +96,18 @@ def write_results_md():
         lines += coarse_to_fine_lines(json.load(open(c2f)))
     else:
         lines += ["", "`experiments/twin/coarse_to_fine.py` (V of a d/dp 6 model calibrated by "
-                  "Gauss-Newton to our d/dp 11 settling history) has no committed run yet: on "
-                  "this 2-core CPU each Gauss-Newton iteration over the window to t = 30 is a "
-                  "forward-mode pass through about 276 steps of 8508 particles, and the run did "
-                  "not fit beside the other jobs of 2026-12-18."]
+                  "Gauss-Newton to our d/dp 11 settling history at V = 100) has no committed "
+                  "result, because V is not identifiable there. Run of 2026-12-18 (fd96844, "
+                  "float64, 2-core CPU shared with other jobs), window T = 10, from V = 100: "
+                  "|r|^2 1.8912e-2 at V = 100 (formal std(log V) 1.37), 1.8372e-2 at V = 448 "
+                  "(std 10.4), 1.8289e-2 at V = 2009 (std 9.4), each Gauss-Newton step at the "
+                  "log-step cap; stopped there. The misfit fell by 3.3 % while V grew "
+                  "twentyfold: above V of about 100 the disc is rigid to within the resolution "
+                  "error, u_y(t) hardly depends on V (our d/dp 6 Table 1 sweep, midpoint: "
+                  "u_y(30) -0.3592 at V = 100, -0.3587 at 300, -0.3589 at 1000), and the coarse "
+                  "model's misfit (its u_y(30) -0.3590 against -0.3610) is not of the kind V "
+                  "can remove. A calibration of V against fine data needs data at a V where u_y "
+                  "depends on V (V of 1 to 10)."]
     lines += ["", "Figures: `twin_<method>.png` (V and loss per optimiser step)"
               + (", `twin_joint*.png`" if joints else "")
               + (", `coarse_to_fine.png`" if os.path.exists(c2f) else "") + ".", ""]

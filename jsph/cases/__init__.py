@@ -6,8 +6,9 @@ a :class:`jsph.case.Case`.
 
 from __future__ import annotations
 
-from jsph.cases import channels, ddd, sdd, sed, shear, single_phase, suspension
+from jsph.cases import channels, ddd, sdd, sed, shear, single_phase, suspension, three_d
 from jsph.cases.box import build_box
+from jsph.cases.box3d import build_box3d
 
 CASES = {
     "sdd": (sdd.build, sdd.DEFAULTS,
@@ -31,6 +32,10 @@ CASES = {
                      "decaying Taylor-Green vortex in a periodic box (exact solution)"),
     "cavity": (single_phase.cavity, single_phase.DEFAULTS_CAVITY,
                "lid-driven cavity (Ghia, Ghia & Shin 1982)"),
+    "duct": (three_d.duct, three_d.DEFAULTS_DUCT,
+             "3-D: body-force-driven start-up in a square duct (analytic double series)"),
+    "taylor_green_3d": (three_d.taylor_green_3d, three_d.DEFAULTS_TAYLOR_GREEN_3D,
+                        "3-D: the Taylor-Green vortex extruded along z (exact solution)"),
 }
 
-__all__ = ["CASES", "build_box"]
+__all__ = ["CASES", "build_box", "build_box3d"]

@@ -1,0 +1,51 @@
+"""Single-phase 3-D cases: duct Poiseuille flow and the extruded Taylor-Green vortex.
+
+Duct: square cross-section [0, 1]^2 in (y, z), walls on its four sides, periodic along x; lengths
+in units of the side H, velocities in units of the steady centre-line speed U, Re = U H / nu, so
+the body force is F = 1 / (Re c) with c = 0.07367 the steady centre speed of a unit square duct at
+F = nu = 1 (``jsph.analytic.duct_centre_speed``). Taylor-Green: the 2-D vortex of
+``jsph.cases.single_phase.taylor_green`` extruded along a periodic z (an exact 3-D solution).
+"""
+
+from __future__ import annotations
+
+from jsph import analytic
+from jsph.cases.box3d import build_box3d
+from jsph.config import Numerics, check_range
+
+DEFAULTS_DUCT = {"re": 1.0, "resolution": 10, "length": 1.0, "t_end": 0.2}
+DEFAULTS_TAYLOR_GREEN_3D = {"re": 100.0, "resolution": 16, "depth": 0.625, "t_end": 0.2}
+
+
+def duct(re=1.0, resolution=10, length=1.0, t_end=0.2, numerics: Numerics | None = None):
+    """Body-force-driven start-up of the flow in a square duct; ``resolution`` = particles
+    across H, ``length`` the periodic length along x."""
+    check_range("resolution", resolution, 8, 500)
+    check_range("length", length, 0.0, 100.0, low_open=True)
+    force = 1.0 / (re * analytic.duct_centre_speed())
+    walls = {f: "wall" for f in ("y-", "y+", "z-", "z+")}
+    return build_box3d(
+        "duct", (length, 1.0, 1.0), 1.0 / resolution, re,
+        faces={"x-": "periodic", "x+": "periodic"} | walls,
+        body_force=(force, 0.0, 0.0), t_end=t_end, numerics=numerics,
+        info={"width": 1.0, "height": 1.0, "force": force, "nu": 1.0 / re,
+              "reference": "double sine series (jsph.analytic.duct_startup)"},
+    )
+
+
+def _taylor_green_start(x):
+    return analytic.taylor_green_velocity_3d(x, 0.0, 1.0)
+
+
+def taylor_green_3d(re=100.0, resolution=16, depth=0.625, t_end=0.2,
+                    numerics: Numerics | None = None):
+    """The Taylor-Green vortex in the unit square extruded along z over ``depth`` (periodic in
+    every direction); ``resolution`` = particles across the unit side."""
+    check_range("resolution", resolution, 8, 500)
+    check_range("depth", depth, 0.0, 100.0, low_open=True)
+    return build_box3d(
+        "taylor_green_3d", (1.0, 1.0, depth), 1.0 / resolution, re,
+        faces={f: "periodic" for f in ("x-", "x+", "y-", "y+", "z-", "z+")},
+        initial_velocity=_taylor_green_start, t_end=t_end, numerics=numerics,
+        info={"reference": "exact decay exp(-8 pi^2 t / Re), w = 0", "nu": 1.0 / re},
+    )
