@@ -147,3 +147,70 @@ def box_wall_normals(positions, kind, box, periodic):
     nrm = np.linalg.norm(d, axis=1, keepdims=True)
     out = np.where(nrm > 0, d / np.where(nrm > 0, nrm, 1.0), 0.0)
     return np.where((np.asarray(kind) == WALL)[:, None], out, 0.0)
+
+
+GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+
+
+def sphere_particles(center, radius, dp):
+    """A sphere as concentric spherical shells at uniform radial spacing (the 3-D counterpart of
+    :func:`disc_particles`).
+
+    Shell k sits at radius (k + 1/2) dr with dr = radius / n_shells, n_shells = round(radius / dp),
+    holding round(4 pi r_k^2 / dp^2) particles on a Fibonacci spiral (golden-angle steps in
+    azimuth, uniform steps in z), so each particle covers an area of about dp^2 of its shell;
+    successive shells are turned by the golden angle so their points do not line up. Returns
+    (M, 3)."""
+    n_shells = int(round(radius / dp))
+    if n_shells < MIN_RINGS:
+        raise ValueError(
+            f"sphere radius {radius} resolves to {n_shells} shells at dp = {dp}; at least "
+            f"{MIN_RINGS} shells are needed (increase the resolution)")
+    dr = radius / n_shells
+    pts = []
+    for k in range(n_shells):
+        rk = (k + 0.5) * dr
+        m = max(1, int(round(4.0 * math.pi * rk * rk / (dp * dp))))
+        i = np.arange(m)
+        z = 1.0 - (2.0 * i + 1.0) / m
+        rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+        phi = GOLDEN_ANGLE * (i + k)
+        pts.append(rk * np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=-1))
+    return np.concatenate(pts) + np.asarray(center, dtype=float)
+
+
+def quaternion_matrix(q):
+    """Rotation matrix (3, 3) of a quaternion (w, x, y, z) (normalised first). numpy."""
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def ellipsoid_particles(center, axes, orientation, dp):
+    """An ellipsoid with semi-axes ``axes`` (a, b, c) along its body axes, turned by the unit
+    quaternion ``orientation`` (w, x, y, z): the points of a Cartesian lattice of spacing dp in
+    the body frame, symmetric about the centre, that lie inside it. Returns (M, 3)."""
+    axes = np.asarray(axes, float)
+    if np.min(axes) / dp < MIN_RINGS - 1e-9:
+        raise ValueError(f"ellipsoid semi-axes {tuple(axes)} at dp = {dp}: the smallest holds "
+                         f"fewer than {MIN_RINGS} spacings (increase the resolution)")
+    k = int(math.ceil(np.max(axes) / dp))
+    g = (np.arange(-k, k) + 0.5) * dp
+    p = np.stack([c.ravel() for c in np.meshgrid(g, g, g, indexing="ij")], axis=-1)
+    p = p[np.sum((p / axes) ** 2, axis=1) < 1.0]
+    return p @ quaternion_matrix(orientation).T + np.asarray(center, dtype=float)
+
+
+def inside_ellipsoid(points, center, axes, orientation, margin=0.0):
+    """Boolean mask of points inside the ellipsoid grown by ``margin`` on each semi-axis."""
+    d = (np.asarray(points, float) - np.asarray(center, float)) @ quaternion_matrix(orientation)
+    return np.sum((d / (np.asarray(axes, float) + margin)) ** 2, axis=1) < 1.0
+
+
+def ellipsoid_extent(center, axes, orientation):
+    """Axis-aligned half widths of the turned ellipsoid: sqrt(sum_j (R_kj a_j)^2) per axis k."""
+    r = quaternion_matrix(orientation)
+    half = np.sqrt(np.sum((r * np.asarray(axes, float)[None, :]) ** 2, axis=1))
+    c = np.asarray(center, float)
+    return c - half, c + half

@@ -38,6 +38,39 @@ import numpy as np
 
 SERIES = ("t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max")
 BODY_FIELDS = ("x", "y", "u", "v", "theta", "omega")
+BODY_FIELDS_3D = ("x", "y", "z", "u", "v", "w", "q_w", "q_x", "q_y", "q_z", "omega_x", "omega_y",
+                  "omega_z")
+
+
+def body_fields(dim: int) -> tuple:
+    """Names of the per-body series: position, velocity, orientation (the angle in 2-D, the unit
+    quaternion w, x, y, z in 3-D) and angular velocity."""
+    return BODY_FIELDS if dim == 2 else BODY_FIELDS_3D
+
+
+def body_columns(body_x, body_u, body_theta, body_omega) -> dict:
+    """The series of :func:`body_fields` from the state's body arrays (leading axes kept, the
+    last one the body): body_x, body_u (..., B, d), body_theta (..., B) or (..., B, 4),
+    body_omega (..., B) or (..., B, 3)."""
+    bx, bu = np.asarray(body_x), np.asarray(body_u)
+    th, om = np.asarray(body_theta), np.asarray(body_omega)
+    if bx.shape[-1] == 2:
+        return {"x": bx[..., 0], "y": bx[..., 1], "u": bu[..., 0], "v": bu[..., 1],
+                "theta": th, "omega": om}
+    cols = {}
+    for k, c in enumerate("xyz"):
+        cols[c] = bx[..., k]
+    for k, c in enumerate("uvw"):
+        cols[c] = bu[..., k]
+    for k, c in enumerate("wxyz"):
+        cols["q_" + c] = th[..., k]
+    for k, c in enumerate("xyz"):
+        cols["omega_" + c] = om[..., k]
+    return cols
+
+
+def _stored_fields(group) -> tuple:
+    return tuple(json.loads(group.attrs["fields"])) if "fields" in group.attrs else BODY_FIELDS
 
 
 def _append(ds, values):
@@ -72,8 +105,9 @@ def create_output(path, kind, body, n_bodies, config: dict, summary: dict, dtype
             s.create_dataset(k, (0,), maxshape=(None,), dtype=dtype, chunks=(4096,))
         b = f.create_group("bodies")
         b.attrs["n_bodies"] = int(n_bodies)
+        b.attrs["fields"] = json.dumps(body_fields(dim))
         b.create_dataset("t", (0,), maxshape=(None,), dtype=dtype, chunks=(4096,))
-        for k in BODY_FIELDS:
+        for k in body_fields(dim):
             if n_bodies:
                 b.create_dataset(k, (0, n_bodies), maxshape=(None, n_bodies), dtype=dtype,
                                  chunks=(1024, n_bodies))
@@ -88,11 +122,10 @@ def append_series(path, diag: dict):
         for k in SERIES:
             _append(f["series"][k], diag[k])
         _append(f["bodies"]["t"], diag["t"])
-        bx, bu = diag["body_x"], diag["body_u"]
-        vals = {"x": bx[..., 0], "y": bx[..., 1], "u": bu[..., 0], "v": bu[..., 1],
-                "theta": diag["body_theta"], "omega": diag["body_omega"]}
+        vals = body_columns(diag["body_x"], diag["body_u"], diag["body_theta"],
+                            diag["body_omega"])
         if f["bodies"].attrs["n_bodies"]:
-            for k in BODY_FIELDS:
+            for k in _stored_fields(f["bodies"]):
                 _append(f["bodies"][k], vals[k])
 
 
@@ -116,7 +149,7 @@ def truncate(path, n_frames, n_series):
             f["series"][k].resize(n_series, axis=0)
         f["bodies"]["t"].resize(n_series, axis=0)
         if f["bodies"].attrs["n_bodies"]:
-            for k in BODY_FIELDS:
+            for k in _stored_fields(f["bodies"]):
                 f["bodies"][k].resize(n_series, axis=0)
 
 
@@ -216,13 +249,15 @@ def atomic_write_text(path, text):
 
 
 def write_bodies_csv(h5_path, csv_path):
-    """Body time series as CSV: t, then x_k, y_k, u_k, v_k, theta_k, omega_k for each body k."""
+    """Body time series as CSV: t, then x_k, y_k, u_k, v_k, theta_k, omega_k for each body k (in
+    3-D the fields of :data:`BODY_FIELDS_3D`)."""
     with h5py.File(h5_path, "r") as f:
         t = f["bodies"]["t"][()]
-        cols = {k: f["bodies"][k][()] for k in BODY_FIELDS}
+        fields = _stored_fields(f["bodies"])
+        cols = {k: f["bodies"][k][()] for k in fields}
     nb = cols["x"].shape[1] if cols["x"].ndim == 2 else 0
-    header = ["t"] + [f"{k}_{b}" for b in range(nb) for k in BODY_FIELDS]
-    data = [t] + [cols[k][:, b] for b in range(nb) for k in BODY_FIELDS]
+    header = ["t"] + [f"{k}_{b}" for b in range(nb) for k in fields]
+    data = [t] + [cols[k][:, b] for b in range(nb) for k in fields]
     arr = np.stack(data, axis=1) if len(t) else np.zeros((0, len(header)))
     d = os.path.dirname(os.path.abspath(csv_path))
     fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".csv")
@@ -257,8 +292,9 @@ def write_sweep(out_dir, name, values, series: dict, config: dict, summary: dict
     """Write ``out_dir/sweep.h5`` and ``out_dir/sweep.csv`` for a batched sweep (layout above).
 
     series: host arrays with a leading batch axis B: t, step, dt, cg_residual, cg_iterations,
-    div_max, u_max of shape (B, F), body_x, body_u (B, F, n_bodies, 2), body_theta, body_omega
-    (B, F, n_bodies). Both files are written to temporary names and renamed. Returns both paths.
+    div_max, u_max of shape (B, F), body_x, body_u (B, F, n_bodies, d), body_theta, body_omega
+    (B, F, n_bodies) in 2-D ((B, F, n_bodies, 4) and (..., 3) in 3-D, see :func:`body_columns`).
+    Both files are written to temporary names and renamed. Returns both paths.
     """
     os.makedirs(out_dir, exist_ok=True)
     values = np.asarray(values, dtype=np.float64)
@@ -267,9 +303,9 @@ def write_sweep(out_dir, name, values, series: dict, config: dict, summary: dict
     t = np.asarray(series["t"])
     if t.ndim != 2 or t.shape[0] != n_batch:
         raise ValueError(f"series 't' must have shape (B={n_batch}, F), got {t.shape}")
-    bx, bu = np.asarray(series["body_x"]), np.asarray(series["body_u"])
-    bodies = {"x": bx[..., 0], "y": bx[..., 1], "u": bu[..., 0], "v": bu[..., 1],
-              "theta": np.asarray(series["body_theta"]), "omega": np.asarray(series["body_omega"])}
+    bodies = body_columns(series["body_x"], series["body_u"], series["body_theta"],
+                          series["body_omega"])
+    fields = body_fields(np.asarray(series["body_x"]).shape[-1])
     h5 = os.path.join(out_dir, "sweep.h5")
     tmp = h5 + ".tmp"
     with h5py.File(tmp, "w") as f:
@@ -283,9 +319,10 @@ def write_sweep(out_dir, name, values, series: dict, config: dict, summary: dict
         f.create_group("sweep")["values"] = values
         b = f.create_group("bodies")
         b.attrs["n_bodies"] = int(bodies["x"].shape[-1])
+        b.attrs["fields"] = json.dumps(fields)
         b["t"] = t
         b["step"] = np.asarray(series["step"], np.int64)
-        for k in BODY_FIELDS:
+        for k in fields:
             b[k] = bodies[k]
         s = f.create_group("series")
         for k in SWEEP_SERIES:
@@ -293,11 +330,11 @@ def write_sweep(out_dir, name, values, series: dict, config: dict, summary: dict
     os.replace(tmp, h5)
 
     nb = bodies["x"].shape[-1]
-    header = ["member", name, "t", "step"] + [f"{k}_{j}" for j in range(nb) for k in BODY_FIELDS]
+    header = ["member", name, "t", "step"] + [f"{k}_{j}" for j in range(nb) for k in fields]
     rows = []
     for m in range(n_batch):
         row = [m, values[m], t[m, -1], series["step"][m][-1]]
-        row += [bodies[k][m, -1, j] for j in range(nb) for k in BODY_FIELDS]
+        row += [bodies[k][m, -1, j] for j in range(nb) for k in fields]
         rows.append(",".join(repr(float(x)) if i not in (0, 3) else str(int(x))
                              for i, x in enumerate(row)))
     csv = os.path.join(out_dir, "sweep.csv")

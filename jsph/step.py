@@ -46,7 +46,7 @@ def safe_norm(v):
 
 def taylor_shift_velocity(u, grad_u, dr):
     """u(r + dr) ~ u + grad(u) dr: the velocity carried to the shifted position to first order
-    (beyond the paper, which leaves it unchanged); grad_u (N, 2, 2) from eq (13). (N, 2)."""
+    (beyond the paper, which leaves it unchanged); grad_u (N, d, d) from eq (13). (N, d)."""
     return u + jnp.einsum("nmk,nk->nm", grad_u, dr)
 
 
@@ -55,7 +55,7 @@ def end_divergence(grad_u, dt):
 
     With the projection at the midpoint r_h and r^{n+1} = r_h + u dt/2, the Jacobian of the map
     is I + (dt/2) G, so div_{n+1}(u) = tr(G (I + dt/2 G)^-1) = tr(G) - (dt/2) tr(G G) + O(dt^2).
-    grad_u (N, 2, 2). Returns (N,)."""
+    grad_u (N, d, d). Returns (N,)."""
     return jnp.trace(grad_u, axis1=1, axis2=2) - 0.5 * dt * jnp.einsum("nmk,nkm->n", grad_u,
                                                                           grad_u)
 
@@ -70,24 +70,26 @@ def split_body_force(body_force, gravity, periodic):
     as a force on every particle it was balanced only to the discretisation error of the PPE
     and of its wall rows: 0.016 after 10 steps at 16 across, Re 10, |f| = 1). Along a periodic
     direction f . x is not periodic, so that part stays a force (it drives Poiseuille flow).
-    ``periodic``: (2,) bool, static."""
+    ``periodic``: (d,) bool, static."""
     walled = jnp.asarray(~np.asarray(periodic, dtype=bool), body_force.dtype)
     return body_force * (1.0 - walled), gravity + body_force * walled
 
 
 def hydrostatic_acceleration(rho, body_force, gravity):
     """rho (f + (1 - 1/rho) g): the pressure gradient of the fluid at rest in the reduced pressure
-    of eq (4), per particle (N, 2); the wall rows of the extrapolated wall pressure use it."""
+    of eq (4), per particle (N, d); the wall rows of the extrapolated wall pressure use it."""
     return rho[:, None] * body_force + (rho - 1.0)[:, None] * gravity
 
 
 class State(eqx.Module):
     """Simulation state at time level n.
 
-    r, u: (N, 2) positions and velocities; p: (N,) pressure (relative to the fluid hydrostatic head,
+    r, u: (N, d) positions and velocities (d = 2 or 3); p: (N,) pressure (relative to the fluid hydrostatic head,
     eq 4); rho, mu: (N,) interpolated density and viscosity at r (eqs 6-8); t: time; step: count;
-    body_x, body_u: (B, 2) reference point (initial volume-weighted centroid, moved rigidly) and
-    velocity of each body; body_theta, body_omega: (B,) rotation angle and angular velocity;
+    body_x, body_u: (B, d) reference point (initial volume-weighted centroid, moved rigidly) and
+    velocity of each body; body_theta: orientation, the rotation angle (B,) in 2-D, a unit
+    quaternion (w, x, y, z) (B, 4) in 3-D (the rotation since t = 0); body_omega: angular
+    velocity, (B,) in 2-D, (B, 3) in 3-D;
     a_contact: the largest body acceleration of the contact forces (eq 27 between bodies and the
     body-wall contact) in the last step, for the contact limit of eq (18) in the next.
     """
@@ -128,9 +130,10 @@ class Diagnostics(eqx.Module):
 class CaseArrays(eqx.Module):
     """The per-particle arrays of a :class:`~jsph.case.Case` that the step reads, as a pytree.
 
-    positions, velocities, wall_velocity, wall_normal (N, 2); kind, body (N,) int;
-    body_reference (B, 2) one particle of each body (fixes the periodic image of its centroid);
-    body_volume, body_inertia (B,) the exact shape values (zeros when the case has none)."""
+    positions, velocities, wall_velocity, wall_normal (N, d); kind, body (N,) int;
+    body_reference (B, d) one particle of each body (fixes the periodic image of its centroid);
+    body_volume (B,) and body_inertia (B,) in 2-D, (B, 3, 3) at t = 0 in 3-D: the exact shape
+    values (zeros when the case has none)."""
 
     positions: jax.Array
     velocities: jax.Array
@@ -150,6 +153,8 @@ def case_arrays(case: Case) -> CaseArrays:
     ref = (np.stack([case.positions[case.body == b][0] for b in range(nb)]) if nb
            else np.zeros((0, case.positions.shape[1])))
     zeros = np.zeros(nb)
+    dim = case.positions.shape[1]
+    zeros_inertia = np.zeros((nb,) if dim == 2 else (nb, 3, 3))
     f = lambda x: jnp.asarray(np.asarray(x, float), jnp.result_type(float))  # noqa: E731
     return CaseArrays(
         positions=f(case.positions), velocities=f(case.velocities),
@@ -159,11 +164,11 @@ def case_arrays(case: Case) -> CaseArrays:
                                                     case.periodic)),
         body_reference=f(ref),
         body_volume=f(zeros if case.body_volume is None else case.body_volume),
-        body_inertia=f(zeros if case.body_inertia is None else case.body_inertia))
+        body_inertia=f(zeros_inertia if case.body_inertia is None else case.body_inertia))
 
 
 def shift_bodies(positions, body, n_bodies: int, body_shift):
-    """``positions`` with every body's particles moved by ``body_shift`` (B, 2); None: unmoved."""
+    """``positions`` with every body's particles moved by ``body_shift`` (B, d); None: unmoved."""
     if body_shift is None:
         return positions
     shift = jnp.asarray(body_shift, positions.dtype)
@@ -230,9 +235,6 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     if dim not in (2, 3):
         raise ValueError(f"case {case.name!r}: positions have shape {case.positions.shape}; "
                          "allowed (N, 2) or (N, 3)")
-    if dim == 3 and nb:
-        raise ValueError(f"case {case.name!r} has {nb} rigid bodies in 3-D; the rigid-body "
-                         "constraint (eqs 9-12) is implemented in 2-D only so far")
     box = np.asarray(case.box, dtype=float)
     periodic = np.asarray(case.periodic, dtype=bool)
     # Walled directions are padded by more than the cutoff so the periodic minimum image of
@@ -302,7 +304,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
                                                  pair_weight=pw)
 
     def viscous_diagonal(pairs, mu, psi, a, a_inv, pw):
-        """The diagonal of :func:`viscous_term` as a linear map of u (N, 2), form by form."""
+        """The diagonal of :func:`viscous_term` as a linear map of u (N, d), form by form."""
         if form == "component":
             return operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
         central = operators.vector_laplacian_central_diagonal(pairs, mu, psi, a_inv,
@@ -425,7 +427,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     def rigidity(positions, u, psi, centroid, state: State, uniform_acc, dt):
         """Eqs (9)-(11) on the solid particles at ``positions``: (u, body u_t, body omega); with
         ``body_inertia='exact'`` the body's change is rescaled to its shape's exact volume and
-        moment of inertia (rigid.exact_inertia_velocities; ``uniform_acc`` (N, 2) the body force
+        moment of inertia (rigid.exact_inertia_velocities; ``uniform_acc`` (N, d) the body force
         and reduced gravity per unit mass of the step)."""
         if not exact_inertia:
             return rigid.apply_rigidity(positions, u, psi, kind, body, nb, centroid,
@@ -433,12 +435,12 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         u_t, omega, r_js = rigid.exact_inertia_velocities(
             positions, u, psi, body, nb, centroid, displacement, state.body_u, state.body_omega,
             uniform_acc, dt, arrays.body_volume.astype(psi.dtype),
-            arrays.body_inertia.astype(psi.dtype))
+            arrays.body_inertia.astype(psi.dtype), state.body_theta)
         u_rigid = rigid.rigid_velocity(u_t, omega, r_js, body, nb)
         return jnp.where(is_solid[:, None], u_rigid, u), u_t, omega
 
     def contact_forces(pairs, params: Params):
-        """Eq (27) between bodies plus the body-wall contact force, per unit volume (N, 2)."""
+        """Eq (27) between bodies plus the body-wall contact force, per unit volume (N, d)."""
         own_c, oth_c = phases.body_colors(pairs, kind, body, h)
         f = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
         wall_c = phases.wall_color(pairs, kind, h)
@@ -477,14 +479,14 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         return jnp.minimum(dt, numerics.dt_max), u_max
 
     def shifted_positions(body_shift):
-        """The case's positions with every body's particles moved by ``body_shift`` (B, 2)."""
+        """The case's positions with every body's particles moved by ``body_shift`` (B, d)."""
         return shift_bodies(arrays.positions, body, nb, body_shift)
 
     def init(params: Params, nbrs=None, body_shift=None, arrays_in: CaseArrays | None = None
              ) -> State:
         """Initial state; pass ``nbrs`` (from ``allocate()``) to call it inside ``jit``/``grad``.
 
-        ``body_shift`` (B, 2), optional: move every body's particles by that much before the
+        ``body_shift`` (B, d), optional: move every body's particles by that much before the
         state is built (differentiable: gradients with respect to the initial body positions).
         Keep it well below the neighbour-list skin, or allocate ``nbrs`` at the moved positions.
         ``arrays_in``: another case's :class:`CaseArrays` of equal shapes (default: this
@@ -522,11 +524,12 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         else:
             bx = jnp.zeros((0, dim), dtype)
             bu = jnp.zeros((0, dim), dtype)
-            bo = jnp.zeros((0,), dtype)
+            bo = jnp.zeros((0,) if dim == 2 else (0, 3), dtype)
         return State(
             r=r, u=u, p=jnp.zeros(n, dtype), rho=rho, mu=mu, t=jnp.zeros((), dtype),
             step=jnp.zeros((), jnp.int32), body_x=bx, body_u=bu,
-            body_theta=jnp.zeros(nb, dtype), body_omega=bo, a_contact=a_contact,
+            body_theta=rigid.initial_orientation(nb, dim, dtype), body_omega=bo,
+            a_contact=a_contact,
         )
 
     @jax.jit
@@ -638,9 +641,9 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             r_new = jnp.where(is_solid[:, None], r_solid, r_new)
             lever_new = rigid.rotate(lever, dth[bsafe])
             u_new = jnp.where(
-                is_solid[:, None], bu_new[bsafe] + rigid.perp(bo_new[bsafe], lever_new), u_new
+                is_solid[:, None], bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new), u_new
             )
-            theta_new = state.body_theta + dth
+            theta_new = rigid.advance_orientation(state.body_theta, dth)
         else:
             bx_new, bu_new, bo_new, theta_new = (
                 state.body_x, state.body_u, state.body_omega, state.body_theta)
@@ -743,8 +746,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             lever_new = rigid.rotate(lever, dth[bsafe])
             r_new = jnp.where(is_solid[:, None], bx_new[bsafe] + lever_new, r_new)
             u_new = jnp.where(is_solid[:, None],
-                              bu_new[bsafe] + rigid.perp(bo_new[bsafe], lever_new), u_new)
-            theta_new = state.body_theta + dth
+                              bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new), u_new)
+            theta_new = rigid.advance_orientation(state.body_theta, dth)
         else:
             bx_new, bu_new, bo_new, theta_new = (
                 state.body_x, state.body_u, state.body_omega, state.body_theta)

@@ -28,6 +28,7 @@ SMALL = {
     "cavity": ["resolution=16", "time_scheme=midpoint", "wall_pressure=extrapolated"],
     "duct": ["resolution=10"],
     "taylor_green_3d": ["resolution=16"],
+    "sphere": ["width=2", "height=2.5", "z0=1.25", "body_inertia=exact"],
 }
 
 

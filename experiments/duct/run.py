@@ -93,7 +93,8 @@ def write(rows, args):
         json.dump(info, fh, indent=1)
     metrics = []
     for r in rows:
-        base = {"resolution": r["resolution"], "n_particles": r["n_particles"], "t": r["t"]}
+        base = {"resolution": {"particles_across_H": r["resolution"]},
+                "n_particles": r["n_particles"], "t": r["t"]}
         metrics.append(summary.relative_field_error(
             f"L2 u error, n {r['resolution']}", r["l2"], "L2 over the fluid particles, "
             "relative to the series' L2", SOURCE, **base))
@@ -103,8 +104,10 @@ def write(rows, args):
     if len(rows) >= 2:
         metrics.append(summary.own_value(
             "observed order of the L2 error", info["fitted_order_l2 (ours, fitted)"], "fitted",
-            resolution=[r["resolution"] for r in rows],
-            n_particles=[r["n_particles"] for r in rows]))
+            resolution={"particles_across_H": rows[-1]["resolution"]},
+            n_particles=rows[-1]["n_particles"],
+            fitted_over={"particles_across_H": [r["resolution"] for r in rows],
+                         "n_particles": [r["n_particles"] for r in rows]}))
     summary.write_summary(os.path.join(HERE, "summary.json"), "duct", metrics,
                           precision="float64", device="cpu (2 cores)",
                           wall_seconds=sum(r["wall_seconds"] for r in rows), git=info["git"])
@@ -137,9 +140,10 @@ def write(rows, args):
     if len(rows) >= 2:
         lines += ["", f"Observed order of L2 (least-squares slope, ours, fitted): "
                       f"{info['fitted_order_l2 (ours, fitted)']:.2f}."]
-    lines += ["", "The SPH flow runs ahead of the series everywhere (positive mean signed error), "
-              "as in the 2-D channel at equal resolution; the same core run as a plane channel "
-              "extruded along z reproduces the 2-D error (tests/test_three_d.py).", "",
+    lines += ["", "The SPH flow runs ahead of the series (positive mean signed error) by an "
+              "amount that falls with the error. The same 3-D core run as a plane channel "
+              "extruded along z reproduces the 2-D channel's error at equal resolution "
+              "(tests/test_three_d.py: L2 2.44 % in both at 10 across).", "",
               "Figure: `convergence.png`.", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
@@ -150,10 +154,18 @@ def main(argv=None):
     p.add_argument("--resolutions", default="10,14,20")
     p.add_argument("--spacings-x", type=int, default=10)
     p.add_argument("--t-end", type=float, default=0.2)
+    p.add_argument("--resume", action="store_true",
+                   help="keep the rows of results.json and run only the resolutions it lacks")
     args = p.parse_args(argv)
     rows = []
+    path = os.path.join(HERE, "results.json")
+    if args.resume and os.path.exists(path):
+        rows = json.load(open(path))["rows"]
     for res in (int(x) for x in args.resolutions.split(",")):
+        if any(r["resolution"] == res for r in rows):
+            continue
         rows.append(run_one(res, args.spacings_x / res, args.t_end))
+        rows.sort(key=lambda r: r["resolution"])
         print(json.dumps(rows[-1]), flush=True)
         write(rows, args)
 

@@ -6,7 +6,17 @@ a :class:`jsph.case.Case`.
 
 from __future__ import annotations
 
-from jsph.cases import channels, ddd, sdd, sed, shear, single_phase, suspension, three_d
+from jsph.cases import (
+    channels,
+    ddd,
+    sdd,
+    sed,
+    shear,
+    single_phase,
+    sphere,
+    suspension,
+    three_d,
+)
 from jsph.cases.box import build_box
 from jsph.cases.box3d import build_box3d
 
@@ -36,6 +46,8 @@ CASES = {
              "3-D: body-force-driven start-up in a square duct (analytic double series)"),
     "taylor_green_3d": (three_d.taylor_green_3d, three_d.DEFAULTS_TAYLOR_GREEN_3D,
                         "3-D: the Taylor-Green vortex extruded along z (exact solution)"),
+    "sphere": (sphere.build, sphere.DEFAULTS,
+               "3-D: a sphere settling in a closed box (ten Cate et al. 2002; small box default)"),
 }
 
 __all__ = ["CASES", "build_box", "build_box3d"]

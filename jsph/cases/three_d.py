@@ -9,6 +9,8 @@ F = nu = 1 (``jsph.analytic.duct_centre_speed``). Taylor-Green: the 2-D vortex o
 
 from __future__ import annotations
 
+import numpy as np
+
 from jsph import analytic
 from jsph.cases.box3d import build_box3d
 from jsph.config import Numerics, check_range
@@ -48,4 +50,28 @@ def taylor_green_3d(re=100.0, resolution=16, depth=0.625, t_end=0.2,
         faces={f: "periodic" for f in ("x-", "x+", "y-", "y+", "z-", "z+")},
         initial_velocity=_taylor_green_start, t_end=t_end, numerics=numerics,
         info={"reference": "exact decay exp(-8 pi^2 t / Re), w = 0", "nu": 1.0 / re},
+    )
+
+
+def sphere_shear(resolution=4.0, re=0.1, height=6.0, length=6.0, t_end=0.25,
+                 viscosity_ratio=100.0, numerics: Numerics | None = None):
+    """A neutrally buoyant sphere (radius r = 1) at the centre of plane Couette flow, the 3-D
+    counterpart of SDR (``jsph.cases.shear.build_sdr``): walls y = 0 and y = H moving at -/+ U_w / 2
+    along x with U_w = G H, x and z periodic over ``length``; units l_c = r, u_c = G r, so
+    Re = Rep = rho G r^2 / mu and omega is in units of G. The fluid starts with the Couette
+    profile, the sphere at rest; in Stokes flow it turns at omega_z = -G / 2.
+    ``resolution`` is r / dp."""
+    check_range("resolution", resolution, 3.0, 60.0)
+    check_range("height", height, 2.5, 100.0)
+    uw = height
+    faces = {"x-": "periodic", "x+": "periodic", "z-": "periodic", "z+": "periodic",
+             "y-": "wall", "y+": "wall"}
+    return build_box3d(
+        "sphere_shear", (length, height, length), 1.0 / resolution, re, faces,
+        wall_velocity={"y-": (-uw / 2, 0.0, 0.0), "y+": (uw / 2, 0.0, 0.0)},
+        bodies=({"shape": "sphere", "center": (length / 2, height / 2, length / 2),
+                 "radius": 1.0, "V": viscosity_ratio, "D": 1.0},),
+        initial_velocity=lambda p: np.stack([p[:, 1] - height / 2, 0 * p[:, 1], 0 * p[:, 1]],
+                                            axis=1),
+        t_end=t_end, numerics=numerics, info={"r": 1.0, "H": height, "U_w": uw, "G": 1.0},
     )
