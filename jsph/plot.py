@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import h5py
@@ -18,12 +19,15 @@ def _plt():
 
 
 def plot_bodies(out_dir, path=None):
-    """y(t) and u_y(t) of every body -> ``out_dir/bodies.png``. Returns the path or None."""
+    """Height and vertical velocity of every body against time (y, u_y in 2-D; z, u_z in 3-D)
+    -> ``out_dir/bodies.png``. Returns the path or None."""
     h5 = os.path.join(out_dir, "output.h5")
     with h5py.File(h5, "r") as f:
         t = f["bodies/t"][()]
-        y = f["bodies/y"][()]
-        v = f["bodies/v"][()]
+        three_d = "z" in f["bodies"]
+        y = f["bodies/z" if three_d else "bodies/y"][()]
+        v = f["bodies/w" if three_d else "bodies/v"][()]
+    up = "z" if three_d else "y"
     if y.ndim != 2 or y.shape[1] == 0 or len(t) == 0:
         return None
     plt = _plt()
@@ -31,8 +35,8 @@ def plot_bodies(out_dir, path=None):
     for b in range(y.shape[1]):
         ax[0].plot(t, y[:, b], label=f"body {b}")
         ax[1].plot(t, v[:, b], label=f"body {b}")
-    ax[0].set(xlabel="t", ylabel="y (centre)")
-    ax[1].set(xlabel="t", ylabel="u_y (centre)")
+    ax[0].set(xlabel="t", ylabel=f"{up} (centre)")
+    ax[1].set(xlabel="t", ylabel=f"u_{up} (centre)")
     for a in ax:
         a.grid(alpha=0.3)
     if y.shape[1] <= 8:
@@ -45,15 +49,24 @@ def plot_bodies(out_dir, path=None):
 
 
 def plot_frame(out_dir, frame=-1, path=None):
-    """Particles of one frame coloured by speed, solids in black -> ``out_dir/frame.png``."""
+    """Particles of one frame coloured by speed, solids in black -> ``out_dir/frame.png``; in 3-D
+    the x-z slice of the particles within one spacing of the middle plane in y."""
     h5 = os.path.join(out_dir, "output.h5")
     with h5py.File(h5, "r") as f:
         r = f["frames/position"][frame]
         u = f["frames/velocity"][frame]
         t = f["frames/time"][frame]
         kind = f["particles/kind"][()]
+        dp = json.loads(f.attrs["case"]).get("dp") if "case" in f.attrs else None
     plt = _plt()
     speed = np.linalg.norm(u, axis=1)
+    title = f"t = {t:.3f}"
+    if r.shape[1] == 3:
+        mid = 0.5 * (r[:, 1].min() + r[:, 1].max())
+        half = dp if dp else 0.05 * np.ptp(r[:, 1])
+        sel = np.abs(r[:, 1] - mid) < half
+        r, speed, kind = r[sel][:, [0, 2]], speed[sel], kind[sel]
+        title += f", slice |y - {mid:.3g}| < {half:.3g} (x, z)"
     ext = np.ptp(r, axis=0)
     fig, ax = plt.subplots(figsize=(4 + 4 * ext[0] / max(ext[1], 1e-9), 6))
     s = max(0.2, 2e4 / len(r))
@@ -63,7 +76,7 @@ def plot_frame(out_dir, frame=-1, path=None):
     ax.scatter(r[kind == 2, 0], r[kind == 2, 1], c="k", s=s, linewidths=0)
     fig.colorbar(sc, ax=ax, label="|u|")
     ax.set_aspect("equal")
-    ax.set_title(f"t = {t:.3f}")
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     path = path or os.path.join(out_dir, "frame.png")
     fig.savefig(path, dpi=120)

@@ -9,6 +9,7 @@ in 2-D at r/dp 4 (tests/test_rigid.py) gives omega/G = 0.47. Confinement (H / r 
 coarse resolution shift the value a few percent; the sign and the size are the check.
 
 Usage: python experiments/sphere_shear/run.py [--resolution 4] [--re 0.1] [--t-end 0.25]
+       python experiments/sphere_shear/run.py --collect   (outputs again from results.json)
 Writes results.json, summary.json, omega.png and RESULTS.md here.
 """
 
@@ -45,7 +46,10 @@ def main(argv=None):
     p.add_argument("--resolution", type=float, default=4.0)
     p.add_argument("--re", type=float, default=0.1)
     p.add_argument("--t-end", type=float, default=0.25)
+    p.add_argument("--collect", action="store_true", help="rewrite the outputs from results.json")
     a = p.parse_args(argv)
+    if a.collect:
+        return write(json.load(open(os.path.join(HERE, "results.json"))))
     case = sphere_shear(resolution=a.resolution, re=a.re, t_end=a.t_end)
     st = make_stepper(case, Numerics())
     s = st.init(case.params)
@@ -66,6 +70,7 @@ def main(argv=None):
     om = np.asarray(om)
     ratio = -om[-1, 2]
     res = {"case": "sphere_shear", "r_over_dp": a.resolution, "re": a.re, "H_over_r": 6.0,
+           "t_end": a.t_end,
            "n_particles": case.n, "n_solid": int(np.sum(case.kind == 2)), "t": t[-1],
            "steps": len(t) - 1, "omega_over_G": ratio, "omega_xy_max": float(
                np.abs(om[-1, :2]).max()), "centre_drift": float(np.linalg.norm(
@@ -75,37 +80,57 @@ def main(argv=None):
            "machine": machine_info(), "series": {"t": t, "omega": om.tolist()}}
     with open(os.path.join(HERE, "results.json"), "w") as fh:
         json.dump(res, fh, indent=1)
-    base = {"resolution": {"r_over_dp": a.resolution}, "n_particles": case.n, "re": a.re}
+    write(res)
+
+
+def settle_change(t, w):
+    """|change| of -omega_z / G over the last 20 % of the run's time."""
+    t, w = np.asarray(t), np.asarray(w)
+    return float(abs(w[-1] - np.interp(0.8 * t[-1], t, w)))
+
+
+def write(res):
+    """summary.json, omega.png and RESULTS.md from a results dict (``--collect`` rereads it)."""
+    t = res["series"]["t"]
+    om = np.asarray(res["series"]["omega"])
+    ratio = res["omega_over_G"]
+    change = settle_change(t, -om[:, 2])
+    base = {"resolution": {"r_over_dp": res["r_over_dp"]}, "n_particles": res["n_particles"],
+            "re": res["re"]}
     metrics = [summary.relative_error(
         "omega_z / G against the Stokes value 1/2", ratio, 0.5,
         "Jeffery 1922: a sphere in unbounded Stokes shear turns at half the shear rate "
-        "(confinement H/r = 6 and Rep > 0 not corrected)", **base)]
+        "(confinement H/r = 6 and Rep > 0 not corrected)", **base),
+        summary.own_value("change of -omega_z / G over the last 20 % of the run", change,
+                          "ours, no reference", **base)]
     summary.write_summary(os.path.join(HERE, "summary.json"), "sphere_shear", metrics,
-                          precision="float64", device="cpu (2 cores)", wall_seconds=wall,
-                          git=res["git"])
+                          precision="float64", device="cpu (2 cores)",
+                          wall_seconds=res["wall_seconds"], git=res["git"])
     fig, ax = plt.subplots(figsize=(5, 3.4))
     ax.plot(t, -om[:, 2], label="-omega_z / G (jsph)")
     ax.axhline(0.5, color="k", ls=":", label="Stokes, unbounded: 1/2")
     ax.set(xlabel="t G", ylabel="-omega_z / G",
-           title=f"sphere in shear, Rep {a.re:g}, r/dp {a.resolution:g}")
+           title=f"sphere in shear, Rep {res['re']:g}, r/dp {res['r_over_dp']:g}")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(HERE, "omega.png"), dpi=110)
     plt.close(fig)
     lines = ["# A free sphere in plane Couette flow", "",
-             f"`python experiments/sphere_shear/run.py --resolution {a.resolution:g} --re {a.re:g} "
-             f"--t-end {a.t_end:g}`: sphere radius r at the centre of a 6r cube, walls y = 0, 6r "
-             "moving at -/+ U_w / 2, x and z periodic, neutrally buoyant, V = 100, default "
-             "`Numerics()`, float64, 2-core CPU.", "",
+             f"`python experiments/sphere_shear/run.py --resolution {res['r_over_dp']:g} --re "
+             f"{res['re']:g} --t-end {res['t_end']:g}`: sphere radius r at the centre of a 6r "
+             "cube, walls y = 0, 6r moving at -/+ U_w / 2, x and z periodic, neutrally buoyant, "
+             "V = 100, default `Numerics()`, float64, 2-core CPU. The run covers "
+             f"{res['t'] / res['re']:.1f} viscous times r^2 / nu.", "",
              "| r/dp | particles | Rep | t G | steps | -omega_z / G | Stokes (unbounded) | "
-             "error | max |omega_x, omega_y| / G | centre drift / r | s per step |",
-             "|---|---|---|---|---|---|---|---|---|---|---|",
-             f"| {a.resolution:g} | {case.n} | {a.re:g} | {t[-1]:.3f} | {len(t) - 1} | "
-             f"{ratio:.4f} | 0.5 | {100 * (ratio - 0.5) / 0.5:+.1f} % | "
-             f"{res['omega_xy_max']:.1e} | {res['centre_drift']:.1e} | "
+             "error | change over the last 20 % | max(abs(omega_x), abs(omega_y)) / G | centre drift / r "
+             "| s per step |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|",
+             f"| {res['r_over_dp']:g} | {res['n_particles']} | {res['re']:g} | {res['t']:.3f} | "
+             f"{res['steps']} | {ratio:.4f} | 0.5 | {100 * (ratio - 0.5) / 0.5:+.1f} % | "
+             f"{change:.1e} | {res['omega_xy_max']:.1e} | {res['centre_drift']:.1e} | "
              f"{res['seconds_per_step']:.2f} |", "",
-             "The 2-D counterpart (a disc, r/dp 4, H/r 6, Rep 0.1, tests/test_rigid.py) gives "
-             "omega/G = 0.47. Figure: `omega.png`.", ""]
+             "The 2-D counterpart (a disc, r/dp 4, H/r 6, Rep 0.1, t = 0.25, tests/test_rigid.py) "
+             "gives omega/G = 0.47. Figure: `omega.png`.", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
     print(json.dumps({k: v for k, v in res.items() if k != "series"}, indent=1))

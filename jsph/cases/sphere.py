@@ -18,7 +18,8 @@ at 127.5 mm = 8.5 d), as in the input file of the same example (in.lbdem); not c
 the paper's text here. ``resolution`` is d / dp.
 
 The full box at d/dp 6 is about 140 000 particles, hours on a 2-core CPU; the defaults are a
-smaller box (3 x 3 x 4.5 d, about 19 000 particles at d/dp 6) for ``jsph run sphere``.
+small box (2.5 x 2.5 x 3.5 d, 15 000 particles at d/dp 6, walls included) and a short run
+(t = 5) for ``jsph run sphere``.
 """
 
 from __future__ import annotations
@@ -39,8 +40,8 @@ OILS = {  # rho_f (kg/m^3), mu_f (Pa s), measured terminal speed (m/s): ten Cate
 }
 TEN_CATE_BOX = (100.0 / 15.0, 100.0 / 15.0, 160.0 / 15.0)  # in d
 
-DEFAULTS = {"resolution": 6.0, "oil": "E4", "viscosity_ratio": 100.0, "width": 3.0,
-            "height": 4.5, "z0": 3.0, "t_end": 1.0, "wall_repulsion": 0.0}
+DEFAULTS = {"resolution": 6.0, "oil": "E4", "viscosity_ratio": 100.0, "width": 2.5,
+            "height": 3.5, "z0": 2.5, "t_end": 5.0, "wall_repulsion": 0.0}
 
 
 def oil_numbers(oil: str) -> dict:
@@ -52,8 +53,8 @@ def oil_numbers(oil: str) -> dict:
             "terminal_speed": u_t / u_c, "re_terminal": rho * u_t * D_SPHERE / mu}
 
 
-def build(resolution=6.0, oil="E4", viscosity_ratio=100.0, width=3.0, height=4.5, z0=3.0,
-          t_end=1.0, wall_repulsion=0.0, numerics: Numerics | None = None):
+def build(resolution=6.0, oil="E4", viscosity_ratio=100.0, width=2.5, height=3.5, z0=2.5,
+          t_end=5.0, wall_repulsion=0.0, numerics: Numerics | None = None):
     """A sphere (d = 1) released from rest at the centre of the box's cross-section, its centre
     ``z0`` above the bottom, in a closed ``width`` x ``width`` x ``height`` box of oil ``oil``
     (``width=6.6667, height=10.6667, z0=8.5`` is ten Cate's box)."""
