@@ -17,11 +17,12 @@ from jsph.pairs import Pairs, pair_sum
 def laplacian_constant(dim: int) -> float:
     """2 (d + 2): 8 in 2-D (eqs 14-15, PARAMETERS.md), 10 in 3-D.
 
-    Taylor-expanding f_j about r_i, the pair sum of eq (15) picks up the fourth kernel moment
-    sum_j x^k x^l x^m x^n F_ij / (psi_j r^2), which for an isotropic kernel is
-    -(d^kl d^mn + d^km d^ln + d^kn d^lm) / (d + 2) times the second moment; contracting with the
-    Hessian gives div(grad f) (2 + a^kk) / (2 (d + 2)) of the sum. Exactness on quadratic fields
-    on a lattice in 2-D and 3-D is tested."""
+    Taylor-expanding f_j about r_i, the pair sum of eq (15) picks up the Hessian contracted with
+    the fourth kernel moment sum_j x^k x^l x^m x^n F_ij / (psi_j r^2); modelled as isotropic,
+    (a^kl d^mn + a^km d^ln + a^kn d^lm) / (d + 2) up to sign, it gives the sum
+    div(grad f) (2 + a^kk) / (2 (d + 2)), hence the factor of :func:`laplacian_factor`. On a
+    lattice (a = alpha 1) the result for a quadratic field is exact to rounding in 2-D and 3-D
+    (tests)."""
     return 2.0 * (dim + 2)
 
 
@@ -210,8 +211,8 @@ def vector_laplacian_central_diagonal(pairs: Pairs, phi, psi, a_inv, pair_weight
     sum_l (8 sum_j phi_ij / psi_j F_ij / r_ij^2 x_ij^m x_ij^l) a_inv_i^{lm}. (N, d). Same caveat
     as :func:`vector_laplacian_diagonal`."""
     n = psi.shape[0]
-    coef = (laplacian_constant(pairs.dim) * harmonic_mean(phi[pairs.i], phi[pairs.j]) / psi[pairs.j]
-            * pairs.f_ij / pairs.r**2)
+    coef = (laplacian_constant(pairs.dim) * harmonic_mean(phi[pairs.i], phi[pairs.j])
+            / psi[pairs.j] * pairs.f_ij / pairs.r**2)
     if pair_weight is not None:
         coef = coef * pair_weight
     xx = pairs.x_ij[:, :, None] * pairs.x_ij[:, None, :]  # x^m x^l
@@ -238,8 +239,8 @@ def shifting_displacement(pairs: Pairs, n: int, u_max, dt, zeta, movable, cap=No
     """Artificial particle displacement (eq 20, Xu et al. 2009):
 
     dr_i = zeta * max_k |u_k| * sum_j (x_ij / r_ij^3) r_av,i^2 * dt, with r_av,i = sum_j r_ij / J_n,
-    applied only where ``movable`` (fluid particles). The same form in 3-D (Xu et al. write it
-    for any dimension). Returns (N, d).
+    applied only where ``movable`` (fluid particles). The same form is used in 3-D.
+    Returns (N, d).
 
     ``cap`` (optional, beyond the paper): |dr_i| is bounded by ``cap * r_av,i``. The sum grows as
     1 / r^3 when two particles approach, so on a disordered set a few particles get shifts of

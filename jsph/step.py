@@ -84,8 +84,9 @@ def hydrostatic_acceleration(rho, body_force, gravity):
 class State(eqx.Module):
     """Simulation state at time level n.
 
-    r, u: (N, d) positions and velocities (d = 2 or 3); p: (N,) pressure (relative to the fluid hydrostatic head,
-    eq 4); rho, mu: (N,) interpolated density and viscosity at r (eqs 6-8); t: time; step: count;
+    r, u: (N, d) positions and velocities (d = 2 or 3); p: (N,) pressure (relative to the fluid
+    hydrostatic head, eq 4); rho, mu: (N,) interpolated density and viscosity at r (eqs 6-8);
+    t: time; step: count;
     body_x, body_u: (B, d) reference point (initial volume-weighted centroid, moved rigidly) and
     velocity of each body; body_theta: orientation, the rotation angle (B,) in 2-D, a unit
     quaternion (w, x, y, z) (B, 4) in 3-D (the rotation since t = 0); body_omega: angular
@@ -641,7 +642,8 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
             r_new = jnp.where(is_solid[:, None], r_solid, r_new)
             lever_new = rigid.rotate(lever, dth[bsafe])
             u_new = jnp.where(
-                is_solid[:, None], bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new), u_new
+                is_solid[:, None], bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new),
+                u_new
             )
             theta_new = rigid.advance_orientation(state.body_theta, dth)
         else:

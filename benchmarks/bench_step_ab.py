@@ -1,0 +1,48 @@
+"""Seconds per step of the 2-D SDD case (d/dp 6, 8508 particles, default ``Numerics()``, float64)
+for whichever jsph is on the path: run it once per checkout, alternating, to compare two
+versions side by side on the same machine (the minimum of 4 timed 10-step chunks after a
+warm-up chunk). Used for the dimension-generic core of issue 17, which must leave the 2-D step
+within 10 % of its speed:
+
+    PYTHONPATH=/path/to/old/checkout python benchmarks/bench_step_ab.py
+    PYTHONPATH=/path/to/new/checkout python benchmarks/bench_step_ab.py
+
+Prints one JSON line (the jsph it imported, the particle count, seconds per step).
+"""
+
+import json
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import numpy as np  # noqa: E402
+
+import jsph  # noqa: E402
+from jsph.cases import sdd  # noqa: E402
+from jsph.config import Numerics  # noqa: E402
+from jsph.step import make_rollout, make_stepper  # noqa: E402
+
+
+def main():
+    case = sdd.build(resolution=6.0)
+    st = make_stepper(case, Numerics())
+    s = st.init(case.params)
+    nb = st.allocate(s)
+    roll = jax.jit(make_rollout(st, 10, checkpoint=False))
+    (s, nb), d = roll(s, nb, case.params)
+    jax.block_until_ready(s.r)
+    times = []
+    for _ in range(4):
+        t0 = time.perf_counter()
+        (s, nb), d = roll(s, nb, case.params)
+        jax.block_until_ready(s.r)
+        times.append(time.perf_counter() - t0)
+    print(json.dumps({"jsph": jsph.__file__, "n_particles": case.n,
+                      "min_s_per_step": min(times) / 10, "all_s_per_step": [t / 10 for t in times],
+                      "overflow": bool(np.any(d.overflow))}))
+
+
+if __name__ == "__main__":
+    main()
