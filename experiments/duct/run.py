@@ -74,7 +74,8 @@ def run_one(res, length, t_end):
             "linf": float(np.max(np.abs(u[:, 0] - ua)) / np.max(ua)),
             "mean_signed_error": float(np.mean(u[:, 0] - ua) / np.max(ua)),
             "vw_max": float(np.max(np.linalg.norm(u[:, 1:], axis=1))),
-            "wall_seconds": wall, "seconds_per_step": wall / steps}
+            "wall_seconds": wall, "seconds_per_step": wall / steps,
+            "git_commit": git_info(ROOT)["commit"][:7]}
 
 
 def fitted_order(rows, key):
@@ -91,6 +92,11 @@ def write(rows, args):
         info["fitted_order_l2 (ours, fitted)"] = fitted_order(rows, "l2")
     with open(os.path.join(HERE, "results.json"), "w") as fh:
         json.dump(info, fh, indent=1)
+    write_outputs(rows, args, info)
+
+
+def write_outputs(rows, args, info):
+    """summary.json, convergence.png and RESULTS.md from the rows (``--collect`` rereads them)."""
     metrics = []
     for r in rows:
         base = {"resolution": {"particles_across_H": r["resolution"]},
@@ -131,12 +137,12 @@ def write(rows, args):
              f"{','.join(str(r['resolution']) for r in rows)} --spacings-x {args.spacings_x} "
              f"--t-end {args.t_end:g}`. Issue target: L2 below 1 %.", "",
              "| across H | particles | t | steps | L2 | Linf / max | mean signed error / max | "
-             "max sqrt(v^2 + w^2) | s per step |", "|---|---|---|---|---|---|---|---|---|"]
+             "max sqrt(v^2 + w^2) | s per step | run at |", "|---" * 10 + "|"]
     for r in rows:
         lines.append(f"| {r['resolution']} | {r['n_particles']} | {r['t']:.4f} | {r['steps']} | "
                      f"{100 * r['l2']:.2f} % | {100 * r['linf']:.2f} % | "
                      f"{100 * r['mean_signed_error']:+.2f} % | {r['vw_max']:.1e} | "
-                     f"{r['seconds_per_step']:.2f} |")
+                     f"{r['seconds_per_step']:.2f} | {r.get('git_commit', '')} |")
     if len(rows) >= 2:
         lines += ["", f"Observed order of L2 (least-squares slope, ours, fitted): "
                       f"{info['fitted_order_l2 (ours, fitted)']:.2f}."]
@@ -154,13 +160,16 @@ def main(argv=None):
     p.add_argument("--resolutions", default="10,14,20")
     p.add_argument("--spacings-x", type=int, default=10)
     p.add_argument("--t-end", type=float, default=0.2)
+    p.add_argument("--collect", action="store_true", help="rewrite the outputs from results.json")
     p.add_argument("--resume", action="store_true",
                    help="keep the rows of results.json and run only the resolutions it lacks")
     args = p.parse_args(argv)
     rows = []
     path = os.path.join(HERE, "results.json")
-    if args.resume and os.path.exists(path):
+    if (args.resume or args.collect) and os.path.exists(path):
         rows = json.load(open(path))["rows"]
+    if args.collect:
+        return write_outputs(rows, args, json.load(open(path)))
     for res in (int(x) for x in args.resolutions.split(",")):
         if any(r["resolution"] == res for r in rows):
             continue
