@@ -17,7 +17,7 @@ Units: l_c = d, u_c = sqrt(g d), t_c = sqrt(d / g) (as SDD), so Re_g = rho_f sqr
 at 127.5 mm = 8.5 d), as in the input file of the same example (in.lbdem); not checked against
 the paper's text here. ``resolution`` is d / dp.
 
-The full box at d/dp 6 is about 140 000 particles, hours on a 2-core CPU; the defaults are a
+The full box at d/dp 6 is about 166 000 particles with its walls, hours on a 2-core CPU; the defaults are a
 small box (2.5 x 2.5 x 3.5 d, 15 000 particles at d/dp 6, walls included) and a short run
 (t = 5) for ``jsph run sphere``.
 """
