@@ -61,20 +61,20 @@ def duct_startup(y, z, t, width, height, force, nu, n_terms=80):
     u(y, z, t) = sum_{m, n odd} 16 F / (pi^2 m n nu lam_mn) sin(m pi y / a) sin(n pi z / b)
                  (1 - exp(-nu lam_mn t)),   lam_mn = pi^2 (m^2 / a^2 + n^2 / b^2)
 
-    (the double sine series of the forced heat equation, e.g. White, Viscous Fluid Flow, sec 3-3;
-    t -> infinity gives the steady series). ``n_terms`` odd terms per direction: the coefficients
-    fall as 1 / (m n (m^2 + n^2)), 80 of them leave < 1e-6 of the peak."""
+    (F expanded in the eigenfunctions sin(m pi y / a) sin(n pi z / b) of the Laplacian with
+    zero boundary values, each mode relaxing at the rate nu lam_mn; t -> infinity gives the
+    steady series). ``n_terms`` odd terms per direction: the coefficients fall as
+    1 / (m n (m^2 + n^2)); 80 of them differ from 400 by 2.5e-6 of the peak (measured on a
+    25 x 25 grid of the unit square, steady and at t = 0.2)."""
     y = np.asarray(y, dtype=float)
     z = np.asarray(z, dtype=float)
-    u = np.zeros(np.broadcast(y, z).shape)
     odd = 2 * np.arange(n_terms) + 1
     sy = np.sin(np.multiply.outer(y, odd) * np.pi / width)  # (..., M)
     sz = np.sin(np.multiply.outer(z, odd) * np.pi / height)
     lam = np.pi**2 * (odd[:, None] ** 2 / width**2 + odd[None, :] ** 2 / height**2)
     coef = 16.0 * force / (np.pi**2 * odd[:, None] * odd[None, :] * nu * lam)
     coef = coef * (1.0 - np.exp(-nu * lam * t))
-    u = u + np.einsum("...m,mn,...n->...", sy, coef, sz)
-    return u
+    return np.einsum("...m,mn,...n->...", sy, coef, sz)
 
 
 def duct_centre_speed(width=1.0, height=1.0, force=1.0, nu=1.0):
