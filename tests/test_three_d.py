@@ -89,7 +89,8 @@ def test_gradient_and_divergence_exact_on_linear_fields_3d(lattice3, which):
     g = np.array([0.7, -1.9, 0.4])
     grad = np.asarray(operators.gradient(pairs, jnp.asarray(3.0 + x @ g), psi, a_inv))
     # the a^-T correction makes eq (13) exact for linear fields on any arrangement, at the free
-    # edges too: rounding in sums of ~300 terms of size ~ |g| x ~ 60 (measured 3e-14), so 1e-10
+    # edges too: rounding in sums of ~300 terms of size ~ |g| x ~ 60 (measured 8e-15 for the
+    # gradient and 4e-15 for the divergence), so 1e-10
     np.testing.assert_allclose(grad, np.broadcast_to(g, grad.shape), rtol=0, atol=1e-10)
     gu = np.array([[0.5, 1.0, -2.0], [0.3, -0.2, 0.1], [1.5, 0.0, -0.7]])
     u = jnp.asarray(x @ gu.T + 1.0)
@@ -151,8 +152,8 @@ def test_extruded_plane_poiseuille_matches_2d_run_and_series():
         return np.sqrt(np.mean((u[:, 0] - exact) ** 2) / np.mean(exact**2))
 
     # 2-D and 3-D at equal resolution: measured L2 2.44 % for both against the series; the
-    # row-mean profiles differ only through the 2-D and 3-D kernel lattice sums (measured 1e-3
-    # of the peak at most): 5e-3 of the peak, and both errors below 3 %
+    # row-mean profiles differ only through the 2-D and 3-D kernel lattice sums (measured
+    # 2.0e-3 of the peak at most): 5e-3 of the peak, and both errors below 3 %
     assert np.abs(prof3 - prof2).max() < 5e-3 * np.abs(u2[:, 0]).max()
     assert l2(r2, u2) < 0.03 and l2(r3, u3) < 0.03
 
