@@ -11,6 +11,8 @@ a killed run) to t_end lid-travel times. From the frames:
       the quintic-kernel Shepard average over fluid and wall particles (the wall particles carry
       their extrapolated no-slip velocity, so the average is not biased next to the walls).
   steady_change: the largest change of those sampled profiles over the last 10 % of the run.
+  ghia_history: those two deviations every 500 steps, to see the spin-up apart from the
+      resolution error (runs to t_end other than 20 get a key suffix, e.g. _t80).
   min_surface_clearance: the smallest distance of a fluid particle to the wall surface over all
       frames, in dp (the first fluid layer starts at 0.5 dp); min_wall_particle_distance: the
       smallest fluid-to-wall-particle distance over all frames, in dp (starts at 1 dp).
@@ -98,10 +100,19 @@ def run_one(spec, resume):
         part.append(p_ / case.dp)
     rk, uk = np.asarray(fr["position"][-1]), np.asarray(fr["velocity"][-1])
     gu, gv = centrelines(rk, uk, h)
+    history = {"t": [], "max_dev_u": [], "max_dev_v": []}
+    if int(re) in reference_data.GHIA_U:  # the deviation at every 10th frame (500 steps)
+        for k in list(range(0, len(times), 10)) + [len(times) - 1]:
+            du, dv = ghia_deviation(int(re), *centrelines(np.asarray(fr["position"][k]),
+                                                         np.asarray(fr["velocity"][k]), h))
+            history["t"].append(float(times[k]))
+            history["max_dev_u"].append(du)
+            history["max_dev_v"].append(dv)
     k0 = int(np.searchsorted(times, 0.9 * times[-1]))
     gu0, gv0 = centrelines(np.asarray(fr["position"][k0]), np.asarray(fr["velocity"][k0]), h)
     row = {"key": key, "scheme": spec["scheme"], "numerics": spec["numerics"], "re": re,
            "resolution": res, "n_particles": case.n, "t_end": float(times[-1]),
+           "t_end_requested": spec["t_end"], "ghia_history": history,
            "error": error, "wall_seconds": wall, "precision": "float64", "git": git_info(ROOT),
            "min_surface_clearance_dp": float(np.min(surf)),
            "min_wall_particle_distance_dp": float(np.min(part)),
@@ -124,7 +135,10 @@ def main():
     res_dir = os.path.join(HERE, "results")
     os.makedirs(res_dir, exist_ok=True)
     for spec in cfg["runs"]:
-        key = spec["key"] = f"{spec['scheme']}_re{int(spec['re'])}_n{spec['resolution']}"
+        key = f"{spec['scheme']}_re{int(spec['re'])}_n{spec['resolution']}"
+        if spec["t_end"] != 20.0:  # the standard duration carries no suffix
+            key += f"_t{spec['t_end']:g}"
+        spec["key"] = key
         path = os.path.join(res_dir, key + ".json")
         if (args.only and args.only not in key) or (os.path.exists(path) and not args.only):
             continue
@@ -182,6 +196,7 @@ def observed_orders(rows):
     log resolution. Ghia's own tabulation error and a flow not yet steady at t = 20 floor the
     deviation, so the order is a property of these runs, not of the scheme alone."""
     out = []
+    rows = [r for r in rows if r.get("t_end_requested", 20.0) == 20.0]
     for key in sorted({(r["scheme"], int(r["re"])) for r in rows}):
         runs = sorted([r for r in rows if (r["scheme"], int(r["re"])) == key
                        and "ghia_max_dev_u" in r and not r["error"]],
@@ -212,7 +227,8 @@ def plot(rows):
         au.plot(reference_data.GHIA_U[re], reference_data.GHIA_Y, "ks", mfc="none", label="Ghia 1982")
         av.plot(reference_data.GHIA_X, reference_data.GHIA_V[re], "ks", mfc="none", label="Ghia 1982")
         for r in sorted([r for r in rows if int(r["re"]) == re], key=lambda r: r["resolution"]):
-            lab = f"{r['scheme']} n={r['resolution']}" + (" (failed)" if r["error"] else "")
+            lab = (f"{r['scheme']} n={r['resolution']} t={r['t_end']:.0f}"
+                   + (" (failed)" if r["error"] else ""))
             au.plot(r["u_centreline"], reference_data.GHIA_Y, "-", label=lab)
             av.plot(reference_data.GHIA_X, r["v_centreline"], "-", label=lab)
         au.set_xlabel("u(0.5, y)")
@@ -237,6 +253,20 @@ def plot(rows):
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(os.path.join(HERE, "cavity_clearance.png"), dpi=110)
+    hist_rows = [r for r in rows if r.get("ghia_history", {}).get("t")]
+    if hist_rows:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for r in hist_rows:
+            hist = r["ghia_history"]
+            dev = np.maximum(hist["max_dev_u"], hist["max_dev_v"])
+            ax.semilogy(hist["t"], dev, label=f"{r['scheme']} Re {int(r['re'])} "
+                        f"n {r['resolution']}")
+        ax.set_xlabel("t (lid-travel times)")
+        ax.set_ylabel("largest centreline deviation from Ghia (lid speeds)")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3, which="both")
+        fig.tight_layout()
+        fig.savefig(os.path.join(HERE, "cavity_spinup.png"), dpi=110)
 
 
 if __name__ == "__main__":
