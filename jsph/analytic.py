@@ -88,3 +88,13 @@ def taylor_green_velocity_3d(x, t, re):
     x = np.asarray(x, dtype=float)
     uv = taylor_green_velocity(x[:, :2], t, re)
     return np.concatenate([uv, np.zeros((len(x), 1))], axis=1)
+
+
+def jeffery_rate(angle, aspect):
+    """Angular velocity d(angle)/dt, in units of the shear rate G, of the symmetry axis of a
+    spheroid of aspect ratio ``aspect`` lying in the flow-gradient plane of the Stokes shear
+    u = (G y, 0, 0), ``angle`` measured from the flow direction (Jeffery 1922, Proc. R. Soc.
+    Lond. A 102, 161, for the orbit in that plane): -(aspect^2 sin^2 + cos^2) / (aspect^2 + 1).
+    The period of the orbit is 2 pi (aspect + 1 / aspect) / G."""
+    s, c = np.sin(angle), np.cos(angle)
+    return -(aspect ** 2 * s * s + c * c) / (aspect ** 2 + 1)

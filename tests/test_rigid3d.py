@@ -201,3 +201,25 @@ def test_spinning_ellipsoid_spins_down_at_the_viscous_rate(spinning_ellipsoid):
     assert np.all(np.diff(mag) < 0)
     ratio = mag[-1] / np.linalg.norm(omega)
     assert 0.1 < ratio < 0.6
+
+
+def test_spheroid_in_shear_is_built_at_its_angle_and_jeffery_rate_gives_the_orbit_period():
+    """``spheroid_shear`` puts the symmetry axis at the requested angle (principal axis of the
+    body particles, to 1e-9 rad: the cut lattice is rotated with the body), rejects a box that
+    does not clear it, and ``analytic.jeffery_rate`` integrates to Jeffery's period
+    2 pi (a + 1/a) / G (Jeffery 1922) and to -1/2 for a sphere."""
+    from jsph.analytic import jeffery_rate
+    from jsph.cases.three_d import spheroid_shear
+    case = spheroid_shear(resolution=3.0, angle=np.pi / 3)
+    r = case.positions[case.kind == SOLID]
+    r = r - r.mean(0)
+    axis = np.linalg.eigh(r.T @ r)[1][:, -1]
+    assert abs(np.arctan2(axis[1], axis[0]) % np.pi - np.pi / 3) < 1e-9
+    assert abs(axis[2]) < 1e-9
+    with pytest.raises(ValueError, match="lengths"):
+        spheroid_shear(resolution=3.0, angle=np.pi / 2, lengths=(8.0, 4.5, 6.0))
+    phi = np.linspace(0.0, 2 * np.pi, 20001)
+    for a in (2.0, 5.0):
+        period = np.trapezoid(1.0 / np.abs(jeffery_rate(phi, a)), phi)
+        assert abs(period - 2 * np.pi * (a + 1 / a)) < 1e-6 * period
+    assert np.allclose(jeffery_rate(phi, 1.0), -0.5)

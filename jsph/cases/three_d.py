@@ -53,6 +53,23 @@ def taylor_green_3d(re=100.0, resolution=16, depth=0.625, t_end=0.2,
     )
 
 
+def _couette_box(name, lengths, dp, re, body, t_end, numerics, info):
+    """Plane Couette flow in a box of ``lengths`` (x, H, z): walls y = 0 and y = H moving at
+    -/+ U_w / 2 along x with U_w = G H (G = 1), x and z periodic, the fluid started with the
+    Couette profile and ``body`` (a ``build_box3d`` body spec) at rest."""
+    height = lengths[1]
+    faces = {"x-": "periodic", "x+": "periodic", "z-": "periodic", "z+": "periodic",
+             "y-": "wall", "y+": "wall"}
+    return build_box3d(
+        name, lengths, dp, re, faces,
+        wall_velocity={"y-": (-height / 2, 0.0, 0.0), "y+": (height / 2, 0.0, 0.0)},
+        bodies=(body,),
+        initial_velocity=lambda p: np.stack([p[:, 1] - height / 2, 0 * p[:, 1], 0 * p[:, 1]],
+                                            axis=1),
+        t_end=t_end, numerics=numerics, info=info | {"H": height, "U_w": height, "G": 1.0},
+    )
+
+
 def sphere_shear(resolution=4.0, re=0.1, height=6.0, length=6.0, t_end=0.25,
                  viscosity_ratio=100.0, numerics: Numerics | None = None):
     """A neutrally buoyant sphere (radius r = 1) at the centre of plane Couette flow, the 3-D
@@ -63,15 +80,34 @@ def sphere_shear(resolution=4.0, re=0.1, height=6.0, length=6.0, t_end=0.25,
     ``resolution`` is r / dp."""
     check_range("resolution", resolution, 3.0, 60.0)
     check_range("height", height, 2.5, 100.0)
-    uw = height
-    faces = {"x-": "periodic", "x+": "periodic", "z-": "periodic", "z+": "periodic",
-             "y-": "wall", "y+": "wall"}
-    return build_box3d(
-        "sphere_shear", (length, height, length), 1.0 / resolution, re, faces,
-        wall_velocity={"y-": (-uw / 2, 0.0, 0.0), "y+": (uw / 2, 0.0, 0.0)},
-        bodies=({"shape": "sphere", "center": (length / 2, height / 2, length / 2),
-                 "radius": 1.0, "V": viscosity_ratio, "D": 1.0},),
-        initial_velocity=lambda p: np.stack([p[:, 1] - height / 2, 0 * p[:, 1], 0 * p[:, 1]],
-                                            axis=1),
-        t_end=t_end, numerics=numerics, info={"r": 1.0, "H": height, "U_w": uw, "G": 1.0},
-    )
+    body = {"shape": "sphere", "center": (length / 2, height / 2, length / 2), "radius": 1.0,
+            "V": viscosity_ratio, "D": 1.0}
+    return _couette_box("sphere_shear", (length, height, length), 1.0 / resolution, re, body,
+                        t_end, numerics, {"r": 1.0})
+
+
+def spheroid_shear(resolution=3.0, re=0.1, aspect=2.0, angle=0.0, lengths=(8.0, 8.0, 6.0),
+                   t_end=0.12, viscosity_ratio=100.0, numerics: Numerics | None = None):
+    """A neutrally buoyant prolate spheroid at the centre of plane Couette flow (the set-up of
+    ``sphere_shear``), semi-axes (``aspect``, 1, 1) in units of the minor semi-axis b, its
+    symmetry axis in the flow-gradient (x-y) plane at ``angle`` (radians) from the flow
+    direction x; Re = rho G b^2 / mu, omega in units of G. In Stokes flow its axis follows
+    Jeffery's orbit, d(angle)/dt = -G (aspect^2 sin^2 angle + cos^2 angle) / (aspect^2 + 1)
+    (``jsph.analytic.jeffery_rate``). ``resolution`` is b / dp."""
+    check_range("resolution", resolution, 3.0, 60.0)
+    check_range("aspect", aspect, 1.0, 10.0)
+    lengths = tuple(float(x) for x in lengths)
+    if len(lengths) != 3:
+        raise ValueError(f"lengths = {lengths}: three box lengths (x, H, z) expected")
+    c2, s2 = np.cos(angle) ** 2, np.sin(angle) ** 2
+    need = (2 * np.sqrt(aspect ** 2 * c2 + s2) + 2, 2 * np.sqrt(aspect ** 2 * s2 + c2) + 2, 4.0)
+    if any(length < n for length, n in zip(lengths, need, strict=True)):
+        raise ValueError(f"lengths = {lengths}: the box must clear the spheroid by at least b on "
+                         f"each side (x, H, z >= {tuple(round(float(n), 3) for n in need)})")
+    half = angle / 2
+    body = {"shape": "ellipsoid", "center": tuple(x / 2 for x in lengths),
+            "axes": (aspect, 1.0, 1.0),
+            "orientation": (float(np.cos(half)), 0.0, 0.0, float(np.sin(half))),
+            "V": viscosity_ratio, "D": 1.0}
+    return _couette_box("spheroid_shear", lengths, 1.0 / resolution, re, body, t_end, numerics,
+                        {"b": 1.0, "aspect": aspect, "angle": angle})
