@@ -1,17 +1,28 @@
 """The ISPH projection step (paper eqs 18-26) with viscous penalty and rigidity (eqs 6-12, 27).
 
-Contract: ``make_stepper(case, numerics)`` returns a :class:`Stepper` with pure ``init`` and ``step``
-functions; ``step((state, nbrs), params) -> ((state, nbrs), diag)`` is one time step, suitable for
-``lax.scan``. State is a pytree; the neighbour list is allocated on the host and only updated here.
-The case's particle arrays (:class:`CaseArrays`) are a pytree too: ``stepper.bind(arrays)`` is the
-same stepper reading them from ``arrays``, so that a jitted program can take them as an argument
-instead of holding them as constants (``jsph.runner`` does; one program then serves every case of
-equal shapes).
+Contract: ``make_stepper(case, numerics)`` returns a :class:`Stepper` with pure ``init`` and
+``step`` functions; ``step((state, nbrs), params) -> ((state, nbrs), diag)`` is one time step,
+suitable for ``lax.scan``. State is a pytree; the neighbour list is allocated on the host and only
+updated here. The case's particle arrays (:class:`CaseArrays`) are a pytree too:
+``stepper.bind(arrays)`` is the same stepper reading them from ``arrays``, so that a jitted program
+can take them as an argument instead of holding them as constants (``jsph.runner`` does; one
+program then serves every case of equal shapes).
+
+The step is a sequence of module-level stages, each taking the case's :class:`StepContext` and
+its inputs explicitly: :func:`time_step` (eq 18), :func:`shifting` (eq 20),
+:func:`kernel_sums` (eqs 13-17), :func:`transport_properties` (eqs 6-8),
+:func:`predict_velocity` with :func:`viscous_acceleration` (eq 21), :func:`project` (eqs 24-25),
+:func:`rigidity` (eqs 9-11), :func:`contact_forces` (eq 27), :func:`move_solids` (eq 26 for the
+bodies) and :func:`finish_step`; :func:`step_paper` (the paper's first-order order of them) and
+:func:`step_midpoint` (the second-order step) call them in turn, through the case's
+:class:`Stages` record, so that ``make_stepper(case, numerics, stages=Stages(project=...))``
+replaces one of them.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Callable
 
 import equinox as eqx
@@ -195,12 +206,641 @@ def program_key(case: Case) -> tuple:
 
 
 @dataclasses.dataclass(frozen=True)
+class StepContext:
+    """What every stage of a step reads about its case, passed explicitly: the static sizes,
+    spacing and boundaries, the numerics, the periodic displacement of jax-md ``space`` (on the
+    padded neighbour-list box) and the case's particle arrays (:class:`CaseArrays`; traced ones
+    inside ``jit`` when a stepper is ``bind``-ed). Built by :func:`step_context`."""
+
+    numerics: Numerics
+    arrays: CaseArrays
+    n: int
+    dim: int
+    n_bodies: int
+    dp: float
+    h: float
+    box: np.ndarray  # (d,) domain size
+    periodic: np.ndarray  # (d,) bool
+    pad: np.ndarray  # (d,) padding of the walled directions in the neighbour-list box
+    displacement: Callable
+    stages: "Stages"  # the stage functions the step calls (swappable, see :class:`Stages`)
+    mg_grid: object | None = None  # the multigrid's cell grid when that preconditioner is used
+
+    @property
+    def offset(self):  # the shift of positions into the padded neighbour-list box
+        return jnp.asarray(self.pad)
+
+    @property
+    def kind(self):
+        return self.arrays.kind
+
+    @property
+    def body(self):
+        return self.arrays.body
+
+    @property
+    def is_fluid(self):
+        return self.arrays.kind == FLUID
+
+    @property
+    def is_solid(self):
+        return self.arrays.kind == SOLID
+
+    @property
+    def is_wall(self):
+        return self.arrays.kind == WALL
+
+    @property
+    def active(self):  # the PPE unknowns of zero-gradient walls: every non-wall particle
+        return self.arrays.kind != WALL
+
+    @property
+    def wall_u(self):
+        return self.arrays.wall_velocity
+
+    @property
+    def viscous_form(self):
+        return self.numerics.viscous_form if self.n_bodies else "component"
+
+    @property
+    def wall_unknowns(self):
+        return self.numerics.wall_pressure == "extrapolated"
+
+    @property
+    def exact_inertia(self):
+        return self.numerics.body_inertia == "exact" and self.n_bodies > 0
+
+    @property
+    def psi_lattice(self):  # the lattice number density
+        return 1.0 / self.dp ** self.dim
+
+
+def step_context(case: Case, numerics: Numerics, arrays: CaseArrays,
+                 stages: "Stages | None" = None) -> StepContext:
+    """The :class:`StepContext` of ``case`` (host side: the padded box, the space, the multigrid
+    grid; ``stages`` default :class:`Stages`); the neighbour-list functions are made by
+    :func:`make_stepper`."""
+    n, dim = case.positions.shape
+    if dim not in (2, 3):
+        raise ValueError(f"case {case.name!r}: positions have shape {case.positions.shape}; "
+                         "allowed (N, 2) or (N, 3)")
+    dp = case.dp
+    h = numerics.h_factor * dp
+    box = np.asarray(case.box, dtype=float)
+    periodic = np.asarray(case.periodic, dtype=bool)
+    # Walled directions are padded by more than the cutoff so the periodic minimum image of
+    # jax_md.space.periodic never connects across a wall; the neighbour list sees r + offset >= 0.
+    pad = np.where(periodic, 0.0, 3.0 * h + numerics.skin * dp + dp * 8)
+    displacement, _ = make_space(box + 2.0 * pad, tuple(periodic))
+    mg_grid = None
+    if numerics.preconditioner(n) == "multigrid":
+        lo_w = case.positions.min(axis=0) - dp  # walled directions: the particles' extent
+        hi_w = case.positions.max(axis=0) + dp
+        mg_grid = multigrid.make_cell_grid(np.where(periodic, 0.0, lo_w),
+                                           np.where(periodic, box, hi_w), periodic, dp, 3.0 * h,
+                                           cycles=numerics.mg_cycles)
+    if numerics.body_inertia == "exact" and case.n_bodies and (
+            case.body_volume is None or case.body_inertia is None):
+        raise ValueError("body_inertia='exact' needs the exact body volumes and moments of "
+                         f"inertia (Case.body_volume, Case.body_inertia); case {case.name!r} "
+                         "has none")
+    return StepContext(numerics=numerics, arrays=arrays, n=n, dim=dim, n_bodies=case.n_bodies,
+                       dp=dp, h=h, box=box, periodic=periodic, pad=pad,
+                       displacement=displacement, stages=stages or Stages(),
+                       mg_grid=mg_grid)
+
+
+def wrap_periodic(ctx: StepContext, r):
+    """Positions mapped back into the box along the periodic directions."""
+    return jnp.where(jnp.asarray(ctx.periodic), jnp.mod(r, jnp.asarray(ctx.box)), r)
+
+
+def pair_pass(ctx: StepContext, r, nbrs):
+    """The pair geometry (``jsph.pairs.pair_geometry``) of positions ``r`` on the rows of
+    ``nbrs``, rows sized to the live couplings of the kernel support."""
+    cap = support_capacity(int(nbrs.idx.shape[1]), ctx.h, ctx.numerics.skin * ctx.dp,
+                           ctx.numerics.row_slack, ctx.dim)
+    return pair_geometry(r, nbrs.idx, ctx.displacement, ctx.h, width=row_width(cap, ctx.n))
+
+
+def kernel_sums(ctx: StepContext, pairs):
+    """Number density psi (walls: the lattice value) and the correction tensor of the corrected
+    operators (eqs 13-17) with its inverse: (psi (N,), a (N, d, d), a^-1)."""
+    psi = operators.number_density(pairs, ctx.n, ctx.h)
+    psi = jnp.where(ctx.is_wall, ctx.psi_lattice, psi)
+    a = operators.correction_tensor(pairs, psi)
+    return psi, a, operators.invert_correction(a)
+
+
+def transport_properties(ctx: StepContext, pairs, params: Params):
+    """Interpolated density and viscosity (eqs 6-8), in units of rho_f and mu_f."""
+    dens = phases.particle_phase_values(ctx.kind, ctx.body, 1.0, params.density_ratio)
+    visc = phases.particle_phase_values(ctx.kind, ctx.body, 1.0, params.viscosity_ratio)
+    interp = ctx.numerics.interpolation
+    rho = dens if ctx.numerics.density == "phase" else phases.interpolate_property(
+        pairs, dens, ctx.h, interp)
+    return rho, phases.interpolate_property(pairs, visc, ctx.h, interp)
+
+
+def central_mask(ctx: StepContext, pairs):
+    """Particles that take the central form (14): all for 'central', none for 'component',
+    for 'hybrid' the solid particles and every particle with a solid neighbour. (N,) bool."""
+    form = ctx.viscous_form
+    if form == "component":
+        return jnp.zeros(ctx.n, bool)
+    if form == "central":
+        return jnp.ones(ctx.n, bool)
+    solid = ctx.is_solid
+    return solid | (pair_sum(pairs, solid[pairs.j].astype(pairs.r.dtype), ctx.n) > 0)
+
+
+def central_proxy(ctx: StepContext, state: State):
+    """The particles of :func:`central_mask` for the eq-(18) limit of the midpoint step, taken
+    before its single pair pass: the solids and every particle whose interpolated viscosity
+    (eqs 7-8, from the previous step) differs from the fluid's, i.e. that has a solid
+    neighbour. (N,) bool."""
+    form = ctx.viscous_form
+    if form == "component":
+        return jnp.zeros(ctx.n, bool)
+    if form == "central":
+        return jnp.ones(ctx.n, bool)
+    return ctx.is_solid | (jnp.abs(state.mu - 1.0) > 1e-9)
+
+
+def viscous_term(ctx: StepContext, pairs, u, mu, psi, a, a_inv, pw):
+    """div(mu grad u) of eq (21) in the form chosen by ``numerics.viscous_form``: the component
+    Laplacian (eqs 15-16), the central form (14), or 'hybrid' (central where
+    :func:`central_mask`)."""
+    form = ctx.viscous_form
+    if form == "component":
+        return operators.vector_laplacian(pairs, u, mu, psi, a, pair_weight=pw)
+    if form == "central":
+        return operators.vector_laplacian_central(pairs, u, mu, psi, a_inv, pair_weight=pw)
+    return operators.vector_laplacian_hybrid(pairs, u, mu, psi, a, a_inv,
+                                             central_mask(ctx, pairs), pair_weight=pw)
+
+
+def viscous_diagonal(ctx: StepContext, pairs, mu, psi, a, a_inv, pw):
+    """The diagonal of :func:`viscous_term` as a linear map of u (N, d), form by form."""
+    form = ctx.viscous_form
+    if form == "component":
+        return operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
+    central = operators.vector_laplacian_central_diagonal(pairs, mu, psi, a_inv, pair_weight=pw)
+    if form == "central":
+        return central
+    comp = operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
+    return jnp.where(central_mask(ctx, pairs)[:, None], central, comp)
+
+
+def viscous_acceleration(ctx: StepContext, pairs, mu, psi, a, a_inv, pw, rho, re, v):
+    """div(mu grad v) / (rho Re) of eq (21), v's wall rows extrapolated first (no-slip walls)."""
+    v_w = walls.wall_velocity(pairs, v, ctx.kind, ctx.wall_u)
+    return viscous_term(ctx, pairs, v_w, mu, psi, a, a_inv, pw) / (rho * re)[:, None]
+
+
+def predict_velocity(ctx: StepContext, visc_acc, visc_diag, add_forces, u, dt):
+    """Viscous predictor of eq (21) on the non-wall particles; wall rows get ``wall_u``.
+
+    'explicit' (the paper): u+ = u + dt (L(u) + a), with L = ``visc_acc`` the viscous
+    acceleration and a the body, buoyancy and repulsion accelerations (``add_forces`` adds
+    them). 'implicit':
+    u+ - theta dt L(u+) = u + dt ((1 - theta) L(u) + a). L is affine in u (the wall rows are
+    extrapolated with the prescribed wall velocity), so with G(v) the left side,
+    G(u + x) = G(u) + J x: BiCGSTAB (``jax.scipy.sparse.linalg.bicgstab``, differentiated
+    implicitly through ``lax.custom_linear_solve``) solves J x = rhs - G(u) from x = 0, J being
+    the linearisation of G (exact, G is affine), preconditioned by 1 / diag(J) when
+    ``visc_precond`` is 'jacobi'. Returns (u+, relative residual of the solve;
+    0 for 'explicit')."""
+    numerics, active, wall_u = ctx.numerics, ctx.active, ctx.wall_u
+    zero = jnp.zeros((), u.dtype)
+    if numerics.viscous_time == "explicit":
+        return jnp.where(active[:, None], u + dt * add_forces(visc_acc(u)), wall_u), zero
+    theta = numerics.viscous_theta
+    lap_u, d_lap = jax.linearize(visc_acc, u)  # L(u) and its (exact) linear part, one pass
+    rhs = jnp.where(active[:, None], u + dt * add_forces((1.0 - theta) * lap_u), wall_u)
+
+    def jac(v):  # J v, J = dG/du
+        return jnp.where(active[:, None], v - theta * dt * d_lap(v), v)
+
+    b = rhs - jnp.where(active[:, None], u - theta * dt * lap_u, u)  # rhs - G(u)
+    precond = None
+    if numerics.visc_precond == "jacobi":  # 1 / diag(J), J = I - theta dt d(visc_acc)/du
+        inv_diag = 1.0 / jnp.where(active[:, None], 1.0 - theta * dt * visc_diag(), 1.0)
+
+        def precond(v):
+            return inv_diag * v
+    x, _ = bicgstab(jac, b, x0=jnp.zeros_like(b), tol=numerics.visc_tol,
+                    maxiter=numerics.visc_maxiter, M=precond)
+    r = jax.lax.stop_gradient(jac(x) - b)
+    bn = jnp.linalg.norm(jax.lax.stop_gradient(b))
+    res = jnp.where(bn > 0, jnp.linalg.norm(r) / jnp.where(bn > 0, bn, 1.0), zero)
+    return u + x, res
+
+
+def cg_preconditioner(ctx: StepContext, A, positions):
+    """The CG preconditioner of ``numerics.cg_precond`` for the PPE matrix A (eq 24)."""
+    precond = ctx.numerics.preconditioner(ctx.n)
+    if precond == "multigrid":
+        return ppe.multigrid_preconditioner(A, ctx.mg_grid, positions)
+    if precond == "jacobi":
+        return ppe.jacobi_preconditioner(A)
+    return None
+
+
+def project(ctx: StepContext, pairs, positions, psi, a, a_inv, rho_w, div, dt, p_prev,
+            params: Params, u_pred, hydrostatic=True):
+    """Eq (24)-(25) pressure of one step: solve the PPE with source ``div`` (the divergence to
+    remove) and weights from ``rho_w``; return (p, grad p, relative residual, CG iterations,
+    overflow). Walls per ``numerics.wall_pressure``: 'zero_gradient' drops wall pairs,
+    'extrapolated' makes the wall particles unknowns (ppe.wall_pressure_rhs with the
+    predicted velocity ``u_pred``; with ``hydrostatic`` False their rows get no body-force
+    increment, for a pressure correction)."""
+    numerics, active, n = ctx.numerics, ctx.active, ctx.n
+    w = ppe.ppe_weights(pairs, psi, rho_w, active, wall_unknowns=ctx.wall_unknowns)
+    if ctx.wall_unknowns:
+        unknowns = active | (pair_sum(pairs, w, n) > 0)
+        acc = hydrostatic_acceleration(rho_w, *split_body_force(params.body_force,
+                                                                params.gravity, ctx.periodic))
+        if not hydrostatic:
+            acc = jnp.zeros_like(acc)
+        # box walls move tangentially: (u* - U_wall) . n = u* . n
+        wall_b = ppe.wall_pressure_rhs(pairs, w, rho_w, acc, u_pred, ctx.arrays.wall_normal, dt,
+                                       n)
+        b = ppe.ppe_rhs(div, dt, psi, a, active, wall_b=wall_b, unknowns=unknowns)
+        grad_weight = None
+    else:
+        unknowns = active
+        b = ppe.ppe_rhs(div, dt, psi, a, active)
+        grad_weight = active[pairs.j]
+    p_start = p_prev if numerics.cg_warm_start else jnp.zeros_like(p_prev)
+    A = ppe.assemble_ppe(pairs, w, unknowns)
+    M = cg_preconditioner(ctx, A, positions)
+    p, res = ppe.solve_pressure(A, b, p_start, numerics.cg_tol, numerics.cg_maxiter,
+                                jacobi=False, M=M, refine=numerics.cg_refine)
+    if numerics.count_cg:
+        cg_its = ppe.count_cg_iterations(
+            jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
+            jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
+            jacobi=False, M=M, refine=numerics.cg_refine)
+    else:
+        cg_its = jnp.asarray(-1)
+    grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)
+    return p, grad_p, res, cg_its, A.overflow
+
+
+def rigidity(ctx: StepContext, positions, u, psi, centroid, state: State, uniform_acc, dt):
+    """Eqs (9)-(11) on the solid particles at ``positions``: (u, body u_t, body omega); with
+    ``body_inertia='exact'`` the body's change is rescaled to its shape's exact volume and
+    moment of inertia (rigid.exact_inertia_velocities; ``uniform_acc`` (N, d) the body force
+    and reduced gravity per unit mass of the step)."""
+    kind, body, nb = ctx.kind, ctx.body, ctx.n_bodies
+    if not ctx.exact_inertia:
+        return rigid.apply_rigidity(positions, u, psi, kind, body, nb, centroid,
+                                    ctx.displacement)
+    u_t, omega, r_js = rigid.exact_inertia_velocities(
+        positions, u, psi, body, nb, centroid, ctx.displacement, state.body_u, state.body_omega,
+        uniform_acc, dt, ctx.arrays.body_volume.astype(psi.dtype),
+        ctx.arrays.body_inertia.astype(psi.dtype), state.body_theta)
+    u_rigid = rigid.rigid_velocity(u_t, omega, r_js, body, nb)
+    return jnp.where(ctx.is_solid[:, None], u_rigid, u), u_t, omega
+
+
+def contact_forces(ctx: StepContext, pairs, params: Params):
+    """Eq (27) between bodies plus the body-wall contact force, per unit volume (N, d)."""
+    kind, h = ctx.kind, ctx.h
+    own_c, oth_c = phases.body_colors(pairs, kind, ctx.body, h)
+    f = rigid.repulsive_force(pairs, kind, ctx.body, own_c, oth_c, ctx.dp, params.repulsion)
+    wall_c = phases.wall_color(pairs, kind, h)
+    return f + rigid.wall_contact_force(pairs, kind, own_c, wall_c, ctx.dp, params.wall_repulsion)
+
+
+def shifting(ctx: StepContext, pairs, u_max, dt, cap=None):
+    """Eq (20): the artificial displacement of the fluid particles (``operators.
+    shifting_displacement``, Xu et al. 2009), bounded by ``cap`` spacings when given. (N, d)."""
+    return operators.shifting_displacement(pairs, ctx.n, u_max, dt, ctx.numerics.zeta,
+                                           ctx.is_fluid, cap=cap)
+
+
+def time_step(ctx: StepContext, state: State, params: Params, central):
+    """Eq (18): dt = gamma min_j (h / |u_j|, Re h^2 rho_j / mu_j), over non-wall particles, the
+    advective limit also over the prescribed speeds of moving walls; with ``force_dt`` also
+    gamma sqrt(h / |a|), a the body force, buoyancy and contact (eq 27 and body-wall)
+    accelerations (beyond the paper).
+
+    The wall speeds join the advective limit so that a flow started from rest by moving walls
+    (lid-driven cavity, Couette start-up) does not take its first step at the viscous limit
+    alone: until 2026-12-18 the Re 400 cavity at 16 across took a first step of 0.691 lid
+    times (gamma Re h^2), 33 times gamma h / U = 0.0208, and the next ones of 0.064.
+
+    Where the central form (14) acts (``central``), its longitudinal eigenvalue is three times
+    the Laplacian's (it is the Laplacian plus 2 grad div), so mu_j counts three times there:
+    without it SDR blew up at Rep = 0.01 and drifted off the centreline at Rep = 1
+    (experiments/sdr/NOTES.md). Returns (dt, the largest non-wall speed)."""
+    numerics, active, h, gamma = ctx.numerics, ctx.active, ctx.h, ctx.numerics.gamma
+    speed = safe_norm(state.u)
+    u_max = jnp.max(jnp.where(active, speed, 0.0))
+    u_cfl = jnp.maximum(u_max, jnp.max(jnp.where(ctx.is_wall, safe_norm(ctx.wall_u), 0.0)))
+    dt_adv = jnp.where(u_cfl > 0, h / jnp.where(u_cfl > 0, u_cfl, 1.0), jnp.inf)
+    visc_set = ctx.is_fluid if numerics.viscous_dt == "fluid" else active
+    mu_dt = jnp.where(central, CENTRAL_STIFFNESS * state.mu, state.mu)
+    dt_visc = jnp.min(jnp.where(visc_set, params.re * h * h * state.rho / mu_dt, jnp.inf))
+    if numerics.viscous_time == "implicit":  # no viscous limit (predict_velocity)
+        dt_visc = jnp.asarray(jnp.inf, dt_adv.dtype)
+    dt = gamma * jnp.minimum(dt_adv, dt_visc)
+    if numerics.force_dt:
+        nb = ctx.n_bodies
+        f_drive, g_red = split_body_force(params.body_force, params.gravity, ctx.periodic)
+        g = safe_norm(g_red)
+        buoy = jnp.max(jnp.abs(1.0 - 1.0 / params.density_ratio)) * g if nb else 0.0
+        # body force, buoyancy and the contact forces of the last step (eq 27, wall contact)
+        acc = safe_norm(f_drive) + buoy + (state.a_contact if nb else 0.0)
+        dt_force = gamma * jnp.sqrt(h / jnp.where(acc > 0, acc, 1.0))
+        dt = jnp.where(acc > 0, jnp.minimum(dt, dt_force), dt)
+    return jnp.minimum(dt, numerics.dt_max), u_max
+
+
+def body_levers(ctx: StepContext, r, body_x):
+    """(index of each particle's body, clipped for non-body particles; the displacement of each
+    particle from its body's reference point (N, d), periodic)."""
+    bsafe = jnp.minimum(ctx.body, ctx.n_bodies - 1)
+    return bsafe, jax.vmap(ctx.displacement)(r, body_x[bsafe])
+
+
+def move_solids(ctx: StepContext, r_new, u_new, bsafe, lever, bx_new, bu_new, bo_new, dth):
+    """Solid particles carried rigidly (exact: keeps their distances): reference points at
+    ``bx_new``, levers ``lever`` turned by ``dth`` (B,) or (B, 3), and their velocities
+    u_t + omega x lever at the new positions; other particles keep ``r_new``, ``u_new``."""
+    solid = ctx.is_solid[:, None]
+    lever_new = rigid.rotate(lever, dth[bsafe])
+    r_new = jnp.where(solid, bx_new[bsafe] + lever_new, r_new)
+    u_new = jnp.where(solid, bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new), u_new)
+    return r_new, u_new
+
+
+@dataclasses.dataclass(frozen=True)
+class Stages:
+    """The stages :func:`step_paper` and :func:`step_midpoint` call, one field per stage, each
+    with the signature of its default: pass ``make_stepper(case, numerics,
+    stages=Stages(project=my_project))`` to replace one (for example a learned closure, another
+    pressure solver or time-step rule) and keep the rest. The geometry, wall and corrector
+    lines between them stay as they are."""
+
+    time_step: Callable = time_step  # eq (18)
+    shifting: Callable = shifting  # eq (20)
+    kernel_sums: Callable = kernel_sums  # eqs (13)-(17): number density, correction tensor
+    transport_properties: Callable = transport_properties  # eqs (6)-(8)
+    contact_forces: Callable = contact_forces  # eq (27) and body-wall contact
+    viscous_acceleration: Callable = viscous_acceleration  # eq (21), the viscous term
+    predict_velocity: Callable = predict_velocity  # eq (21), explicit or implicit
+    project: Callable = project  # eqs (24)-(25)
+    rigidity: Callable = rigidity  # eqs (9)-(11)
+
+
+def initial_state(ctx: StepContext, params: Params, nbrs, body_shift) -> State:
+    """The state at t = 0: properties (eqs 6-8), kernel sums, body frames and the rigid
+    velocities of eqs (9)-(11); ``body_shift`` (B, d) or None moves the bodies first."""
+    nb, dim, arrays, st = ctx.n_bodies, ctx.dim, ctx.arrays, ctx.stages
+    r = shift_bodies(arrays.positions, arrays.body, nb, body_shift)
+    u = arrays.velocities
+    pairs = pair_pass(ctx, r, nbrs)
+    rho, mu = st.transport_properties(ctx, pairs, params)
+    psi, _, _ = st.kernel_sums(ctx, pairs)
+    dtype = r.dtype
+    a_contact = jnp.zeros((), dtype)
+    if nb:
+        a_contact = rigid.contact_acceleration(st.contact_forces(ctx, pairs, params), rho, psi,
+                                               ctx.body, nb)
+        ref = arrays.body_reference.astype(dtype)
+        if body_shift is not None:
+            ref = ref + jnp.asarray(body_shift, dtype)
+        bx = rigid.body_centroids(r, psi, ctx.body, nb, ref, ctx.displacement)
+        u, bu, bo = rigid.apply_rigidity(r, u, psi, ctx.kind, ctx.body, nb, bx, ctx.displacement)
+    else:
+        bx = jnp.zeros((0, dim), dtype)
+        bu = jnp.zeros((0, dim), dtype)
+        bo = jnp.zeros((0,) if dim == 2 else (0, 3), dtype)
+    return State(
+        r=r, u=u, p=jnp.zeros(ctx.n, dtype), rho=rho, mu=mu, t=jnp.zeros((), dtype),
+        step=jnp.zeros((), jnp.int32), body_x=bx, body_u=bu,
+        body_theta=rigid.initial_orientation(nb, dim, dtype), body_omega=bo,
+        a_contact=a_contact,
+    )
+
+
+def finish_step(ctx: StepContext, state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
+                visc_res, div_max, u_max, overflow, a_contact):
+    """The new :class:`State` and the step's :class:`Diagnostics` (escape and finiteness
+    checks); ``bodies`` = (body_x, body_u, body_theta, body_omega) at n + 1."""
+    bx_new, bu_new, theta_new, bo_new = bodies
+    new = State(
+        r=r_new, u=u_new, p=p, rho=rho, mu=mu, t=state.t + dt, step=state.step + 1,
+        body_x=bx_new, body_u=bu_new, body_theta=theta_new, body_omega=bo_new,
+        a_contact=a_contact,
+    )
+    per_j = jnp.asarray(ctx.periodic)
+    lo = jnp.where(per_j, -jnp.inf, -0.5 * ctx.dp)
+    hi = jnp.where(per_j, jnp.inf, jnp.asarray(ctx.box) + 0.5 * ctx.dp)
+    out = jnp.any((r_new < lo) | (r_new > hi), axis=-1) & ctx.active
+    finite = jnp.all(jnp.isfinite(r_new)) & jnp.all(jnp.isfinite(u_new)) & jnp.isfinite(dt)
+    diag = Diagnostics(
+        t=new.t, dt=dt, cg_residual=res, cg_iterations=jnp.asarray(cg_its, jnp.int32),
+        visc_residual=visc_res, div_max=div_max, u_max=u_max,
+        overflow=overflow.astype(bool),
+        n_escaped=jnp.sum(out).astype(jnp.int32), finite=finite, body_x=bx_new, body_u=bu_new,
+        body_theta=theta_new, body_omega=bo_new,
+    )
+    return new, diag
+
+
+def step_paper(ctx: StepContext, dt_reduce: Callable | None, carry, params: Params):
+    """One step of the paper's first-order projection (``time_scheme='paper'``), eqs 18-26 in
+    order: two neighbour updates and pair passes, at r^n (shifting) and at the predictor r+."""
+    state, nbrs = carry
+    numerics, nb, st = ctx.numerics, ctx.n_bodies, ctx.stages
+    kind, wall_u, is_fluid, active = ctx.kind, ctx.wall_u, ctx.is_fluid, ctx.active
+    r, u = state.r, state.u
+    nbrs = nbrs.update(r + ctx.offset)
+    pairs_n = pair_pass(ctx, r, nbrs)
+    overflow = nbrs.did_buffer_overflow | pairs_n.overflow
+    # --- eq (18): adaptive time step
+    dt, u_max = st.time_step(ctx, state, params, central_mask(ctx, pairs_n))
+    if dt_reduce is not None:
+        dt = dt_reduce(dt)
+    # --- eq (20): artificial particle displacement, from the positions at time n
+    dr_shift = st.shifting(ctx, pairs_n, u_max, dt)
+    # --- eq (19): predictor positions (walls fixed; bodies move with their rigid velocity)
+    r_plus = wrap_periodic(ctx, jnp.where(ctx.is_wall[:, None], r, r + u * dt + dr_shift))
+    nbrs = nbrs.update(r_plus + ctx.offset)
+    pairs = pair_pass(ctx, r_plus, nbrs)
+    overflow = overflow | nbrs.did_buffer_overflow | pairs.overflow
+    psi, a, a_inv = st.kernel_sums(ctx, pairs)
+    # transport properties follow the moved interface (eqs 6-8)
+    rho, mu = st.transport_properties(ctx, pairs, params)
+    body_x_plus = wrap_periodic(ctx, state.body_x + state.body_u * dt) if nb else state.body_x
+    # --- eq (21): viscous predictor u+ = u + dt/(rho Re) div(mu grad u) + forces
+    u_w = walls.wall_velocity(pairs, u, kind, wall_u)
+    pw = (operators.rigid_pair_weight(pairs, ctx.is_solid, ctx.body)
+          if nb and numerics.rigid_pairs == "exclude" else None)
+    a_contact = state.a_contact
+    if nb:
+        f_rep = st.contact_forces(ctx, pairs, params)
+        a_contact = rigid.contact_acceleration(f_rep, rho, psi, ctx.body, nb)
+
+    f_drive, g_red = split_body_force(params.body_force, params.gravity, ctx.periodic)
+    g_acc = f_drive + (1.0 - 1.0 / rho)[:, None] * g_red  # body force and reduced gravity
+
+    def add_forces(visc):  # + body force, buoyancy and repulsion (27), per unit mass
+        acc = visc + g_acc
+        return acc + f_rep / rho[:, None] if nb else acc
+
+    visc_acc = functools.partial(st.viscous_acceleration, ctx, pairs, mu, psi, a, a_inv, pw, rho,
+                                 params.re)
+
+    def visc_diag():  # diagonal of visc_acc as a linear map, for the Jacobi preconditioner
+        return viscous_diagonal(ctx, pairs, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
+
+    u_plus, visc_res = st.predict_velocity(ctx, visc_acc, visc_diag, add_forces, u, dt)
+    u_plus = walls.wall_velocity(pairs, u_plus, kind, wall_u)
+    # --- eqs (22)-(23): intermediate number density and density
+    div_plus = operators.divergence(pairs, u_plus, psi, a_inv)
+    rho_plus = rho * (1.0 - dt * div_plus)
+    # --- eq (24): pressure Poisson equation (walls per numerics.wall_pressure), warm start
+    p, grad_p, res, cg_its, a_over = st.project(ctx, pairs, r_plus, psi, a, a_inv, rho_plus,
+                                             div_plus, dt, state.p, params, u_plus)
+    overflow = overflow | a_over
+    # --- eq (25): corrector
+    u_new = jnp.where(active[:, None], u_plus - dt * grad_p / rho_plus[:, None], wall_u)
+    div_new = operators.divergence(pairs, walls.wall_velocity(pairs, u_new, kind, wall_u),
+                                   psi, a_inv)
+    div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
+    # --- eqs (9)-(11): rigidity constraint on the corrected velocity
+    if nb:
+        u_new, bu_new, bo_new = st.rigidity(ctx, r_plus, u_new, psi, body_x_plus, state, g_acc, dt)
+    # --- eq (26): r^{n+1} = r^n + (u^n + u^{n+1}) dt / 2 + dr^n (fluid)
+    r_new = r + 0.5 * (u + u_new) * dt + dr_shift
+    if nb:
+        # solids: the rigid motion with the same mean velocities (exact, keeps distances)
+        du = 0.5 * (state.body_u + bu_new) * dt
+        dth = 0.5 * (state.body_omega + bo_new) * dt
+        bsafe, lever = body_levers(ctx, r, state.body_x)
+        bx_new = wrap_periodic(ctx, state.body_x + du)
+        r_new, u_new = move_solids(ctx, r_new, u_new, bsafe, lever, bx_new, bu_new, bo_new, dth)
+        theta_new = rigid.advance_orientation(state.body_theta, dth)
+    else:
+        bx_new, bu_new, bo_new, theta_new = (
+            state.body_x, state.body_u, state.body_omega, state.body_theta)
+    r_new = wrap_periodic(ctx, jnp.where(ctx.is_wall[:, None], r, r_new))
+    u_new = jnp.where(ctx.is_wall[:, None], u_w, u_new)
+    bodies = (bx_new, bu_new, theta_new, bo_new)
+    new, diag = finish_step(ctx, state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
+                            visc_res, div_max, u_max, overflow, a_contact)
+    return (new, nbrs), diag
+
+
+def step_midpoint(ctx: StepContext, dt_reduce: Callable | None, carry, params: Params):
+    """One second-order step (``time_scheme='midpoint'``; the stages are listed in
+    :class:`jsph.config.Numerics`). One neighbour update and one pair geometry, at r_h."""
+    state, nbrs = carry
+    numerics, nb, st = ctx.numerics, ctx.n_bodies, ctx.stages
+    kind, wall_u, is_fluid, active = ctx.kind, ctx.wall_u, ctx.is_fluid, ctx.active
+    r, u = state.r, state.u
+    # --- eq (18): adaptive time step
+    dt, u_max = st.time_step(ctx, state, params, central_proxy(ctx, state))
+    if dt_reduce is not None:
+        dt = dt_reduce(dt)
+    half = 0.5 * dt
+    is_wall = ctx.is_wall[:, None]
+    # --- half drift: fluid r + u dt/2, bodies their rigid motion over dt/2, walls fixed
+    r_h = jnp.where(is_wall, r, r + half * u)
+    if nb:
+        bsafe, lever = body_levers(ctx, r, state.body_x)
+        bx_h = wrap_periodic(ctx, state.body_x + half * state.body_u)
+        r_solid = bx_h[bsafe] + rigid.rotate(lever, half * state.body_omega[bsafe])
+        r_h = jnp.where(ctx.is_solid[:, None], r_solid, r_h)
+    else:
+        bx_h = state.body_x
+    r_h = wrap_periodic(ctx, r_h)
+    nbrs = nbrs.update(r_h + ctx.offset)
+    pairs = pair_pass(ctx, r_h, nbrs)
+    overflow = nbrs.did_buffer_overflow | pairs.overflow
+    psi, a, a_inv = st.kernel_sums(ctx, pairs)
+    rho, mu = st.transport_properties(ctx, pairs, params)  # eqs (6)-(8) at the midpoint
+    pw = (operators.rigid_pair_weight(pairs, ctx.is_solid, ctx.body)
+          if nb and numerics.rigid_pairs == "exclude" else None)
+    f_drive, g_red = split_body_force(params.body_force, params.gravity, ctx.periodic)
+    f_b = f_drive + (1.0 - 1.0 / rho)[:, None] * g_red
+    g_acc = f_b  # the volume-independent part (body force, reduced gravity)
+    a_contact = state.a_contact
+    if nb:
+        f_rep = st.contact_forces(ctx, pairs, params)
+        a_contact = rigid.contact_acceleration(f_rep, rho, psi, ctx.body, nb)
+        f_b = f_b + f_rep / rho[:, None]
+
+    def visc_acc(v):  # eq (21)
+        return st.viscous_acceleration(ctx, pairs, mu, psi, a, a_inv, pw, rho, params.re, v)
+
+    # --- eq (21), two stages: the viscous term at the midpoint velocity (the previous
+    # pressure gradient stands in for the projection there)
+    grad_p_prev = operators.gradient(pairs, state.p, psi, a_inv,
+                                     pair_weight=None if ctx.wall_unknowns else active[pairs.j])
+    u_mid = u + half * (visc_acc(u) + f_b - grad_p_prev / rho[:, None])
+    u_star = jnp.where(active[:, None], u + dt * (visc_acc(u_mid) + f_b), wall_u)
+    u_star = walls.wall_velocity(pairs, u_star, kind, wall_u)
+    # --- eq (24) with the divergence of the end configuration
+    div_star = end_divergence(operators.velocity_gradient(pairs, u_star, psi, a_inv), dt)
+    p, grad_p, res, cg_its, a_over = st.project(ctx, pairs, r_h, psi, a, a_inv, rho, div_star, dt,
+                                             state.p, params, u_star)
+    overflow = overflow | a_over
+    # --- eq (25): corrector
+    u_new = jnp.where(active[:, None], u_star - dt * grad_p / rho[:, None], wall_u)
+    for _ in range(numerics.projection_passes - 1):  # defect correction of the projection
+        u_w = walls.wall_velocity(pairs, u_new, kind, wall_u)
+        resid = end_divergence(operators.velocity_gradient(pairs, u_w, psi, a_inv), dt)
+        q, grad_q, res, _, _ = st.project(ctx, pairs, r_h, psi, a, a_inv, rho, resid, dt,
+                                       jnp.zeros_like(p), params, u_new, hydrostatic=False)
+        p = p + q
+        u_new = jnp.where(active[:, None], u_new - dt * grad_q / rho[:, None], wall_u)
+    # --- eqs (9)-(11): rigidity at the midpoint configuration
+    if nb:
+        u_new, bu_new, bo_new = st.rigidity(ctx, r_h, u_new, psi, bx_h, state, g_acc, dt)
+    # --- eq (20) at r_h, bounded, with the Taylor correction of the shifted velocity
+    dr_shift = st.shifting(ctx, pairs, u_max, dt,
+                                   cap=numerics.shift_cap if numerics.shift_cap > 0 else None)
+    u_avg = walls.wall_velocity(pairs, 0.5 * (u + u_new), kind, wall_u)
+    grad_avg = operators.velocity_gradient(pairs, u_avg, psi, a_inv)
+    r_new = r + half * (u + u_new) + dr_shift
+    u_new = jnp.where(is_fluid[:, None], taylor_shift_velocity(u_new, grad_avg, dr_shift),
+                      u_new)
+    # --- eq (26) for the solids: their rigid motion with the mean velocities of the step
+    if nb:
+        dth = half * (state.body_omega + bo_new)
+        bx_new = wrap_periodic(ctx, state.body_x + half * (state.body_u + bu_new))
+        r_new, u_new = move_solids(ctx, r_new, u_new, bsafe, lever, bx_new, bu_new, bo_new, dth)
+        theta_new = rigid.advance_orientation(state.body_theta, dth)
+    else:
+        bx_new, bu_new, bo_new, theta_new = (
+            state.body_x, state.body_u, state.body_omega, state.body_theta)
+    r_new = wrap_periodic(ctx, jnp.where(is_wall, r, r_new))
+    u_new = jnp.where(is_wall, walls.wall_velocity(pairs, u_new, kind, wall_u), u_new)
+    div_new = operators.divergence(pairs, u_new, psi, a_inv)  # at r_h (diagnostic)
+    div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
+    bodies = (bx_new, bu_new, theta_new, bo_new)
+    new, diag = finish_step(ctx, state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
+                            jnp.zeros((), dt.dtype), div_max, u_max, overflow, a_contact)
+    return (new, nbrs), diag
+
+
+STEPS = {"paper": step_paper, "midpoint": step_midpoint}
+
+
+@dataclasses.dataclass(frozen=True)
 class Stepper:
     """Pure functions of one case: ``init(params) -> State``, ``step(carry, params)``,
     ``allocate(state, extra_capacity=0) -> nbrs`` (host only; extra slots per particle),
     ``rebuild(nbrs_like, reference_position, error) -> nbrs`` (jittable; see
     :func:`make_rollout`); ``arrays`` the :class:`CaseArrays` it reads and ``bind(arrays)`` the
-    same stepper reading others of equal shapes (traced ones inside ``jit``)."""
+    same stepper reading others of equal shapes (traced ones inside ``jit``); ``context`` the
+    :class:`StepContext` its stages read."""
 
     init: Callable
     step: Callable
@@ -213,40 +853,31 @@ class Stepper:
     arrays: CaseArrays | None = None
     bind: Callable | None = None
     initial_state: Callable | None = None
+    context: StepContext | None = None
 
 
 def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callable | None = None,
-                 arrays: CaseArrays | None = None) -> Stepper:
-    """Build the stepper for ``case``. Shapes, boxes and numerics are closed over (static); the
-    particle arrays are read from ``arrays`` (default ``case_arrays(case)``; pass traced ones to
-    make them arguments of a jitted program, see :class:`Stepper`).
+                 arrays: CaseArrays | None = None, stages: Stages | None = None) -> Stepper:
+    """Build the stepper for ``case``: its step is :func:`step_midpoint` or :func:`step_paper`
+    (``numerics.time_scheme``) on the case's :class:`StepContext`. Shapes, boxes and numerics are
+    static; the particle arrays are read from ``arrays`` (default ``case_arrays(case)``; pass
+    traced ones to make them arguments of a jitted program, see :class:`Stepper`).
 
     ``dt_reduce`` (optional) maps the step's dt to the dt actually used, for example
     ``lambda dt: jax.lax.pmin(dt, "batch")`` under ``jax.vmap(..., axis_name="batch")`` so that a
     batched sweep advances every member with one common (the smallest) eq-(18) step.
+    ``stages`` (optional) replaces stages of the step (:class:`Stages`).
     """
     numerics = numerics or Numerics()
     arrays = case_arrays(case) if arrays is None else arrays
-    dp = case.dp
-    h = numerics.h_factor * dp
-    support = 3.0 * h
-    skin = numerics.skin * dp
-    nb = case.n_bodies
-    n, dim = case.positions.shape
-    if dim not in (2, 3):
-        raise ValueError(f"case {case.name!r}: positions have shape {case.positions.shape}; "
-                         "allowed (N, 2) or (N, 3)")
-    box = np.asarray(case.box, dtype=float)
-    periodic = np.asarray(case.periodic, dtype=bool)
-    # Walled directions are padded by more than the cutoff so the periodic minimum image of
-    # jax_md.space.periodic never connects across a wall; the neighbour list sees r + offset >= 0.
-    pad = np.where(periodic, 0.0, support + skin + dp * 8)
-    nl_box = box + 2.0 * pad
-    offset = jnp.asarray(pad)
-    displacement, _ = make_space(nl_box, tuple(periodic))
-    nbr_fns = make_neighbor_fns(displacement, nl_box, support, skin, numerics.capacity_multiplier)
+    ctx = step_context(case, numerics, arrays, stages)
+    support = 3.0 * ctx.h
+    skin = numerics.skin * ctx.dp
+    nl_box = ctx.box + 2.0 * ctx.pad
+    nbr_fns = make_neighbor_fns(ctx.displacement, nl_box, support, skin,
+                                numerics.capacity_multiplier)
     # the same list radius (support + skin) with threshold 0: jax-md then always rebuilds
-    always_fns = make_neighbor_fns(displacement, nl_box, support + skin, 0.0,
+    always_fns = make_neighbor_fns(ctx.displacement, nl_box, support + skin, 0.0,
                                    numerics.capacity_multiplier)
 
     def rebuild(like, reference_position, error):
@@ -256,232 +887,6 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         blank = dataclasses.replace(like, idx=jnp.zeros(like.idx.shape, like.idx.dtype),
                                     reference_position=reference_position, error=error)
         return always_fns.update(reference_position, blank)
-
-    kind = arrays.kind
-    body = arrays.body
-    is_fluid = kind == FLUID
-    is_solid = kind == SOLID
-    active = kind != WALL  # PPE unknowns
-    wall_u = arrays.wall_velocity
-    box_j = jnp.asarray(box)
-    per_j = jnp.asarray(periodic)
-    psi_lattice = 1.0 / dp**dim  # the lattice number density
-    interp = numerics.interpolation
-    gamma = numerics.gamma
-
-    def wrap(r):
-        return jnp.where(per_j, jnp.mod(r, box_j), r)
-
-    def geometry(r, nbrs):
-        cap = support_capacity(int(nbrs.idx.shape[1]), h, skin, numerics.row_slack, dim)
-        return pair_geometry(r, nbrs.idx, displacement, h, width=row_width(cap, n))
-
-    def kernel_sums(pairs):
-        psi = operators.number_density(pairs, n, h)
-        psi = jnp.where(kind == WALL, psi_lattice, psi)  # wall volumes: the lattice value
-        a = operators.correction_tensor(pairs, psi)
-        return psi, a, operators.invert_correction(a)
-
-    def properties(pairs, params: Params):
-        """Interpolated density and viscosity (eqs 6-8), in units of rho_f and mu_f."""
-        dens = phases.particle_phase_values(kind, body, 1.0, params.density_ratio)
-        visc = phases.particle_phase_values(kind, body, 1.0, params.viscosity_ratio)
-        if numerics.density == "phase":
-            rho = dens
-        else:
-            rho = phases.interpolate_property(pairs, dens, h, interp)
-        mu = phases.interpolate_property(pairs, visc, h, interp)
-        return rho, mu
-
-    form = numerics.viscous_form if nb else "component"
-
-    def viscous_term(pairs, u, mu, psi, a, a_inv, pw):
-        """div(mu grad u) of eq (21) in the form chosen by ``numerics.viscous_form``."""
-        if form == "component":
-            return operators.vector_laplacian(pairs, u, mu, psi, a, pair_weight=pw)
-        if form == "central":
-            return operators.vector_laplacian_central(pairs, u, mu, psi, a_inv, pair_weight=pw)
-        return operators.vector_laplacian_hybrid(pairs, u, mu, psi, a, a_inv, central_mask(pairs),
-                                                 pair_weight=pw)
-
-    def viscous_diagonal(pairs, mu, psi, a, a_inv, pw):
-        """The diagonal of :func:`viscous_term` as a linear map of u (N, d), form by form."""
-        if form == "component":
-            return operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
-        central = operators.vector_laplacian_central_diagonal(pairs, mu, psi, a_inv,
-                                                               pair_weight=pw)
-        if form == "central":
-            return central
-        comp = operators.vector_laplacian_diagonal(pairs, mu, psi, a, pair_weight=pw)
-        return jnp.where(central_mask(pairs)[:, None], central, comp)
-
-    def central_mask(pairs):
-        """Particles that take the central form (14): all for 'central', none for 'component',
-        for 'hybrid' the solid particles and every particle with a solid neighbour. (N,) bool."""
-        if form == "component":
-            return jnp.zeros(n, bool)
-        if form == "central":
-            return jnp.ones(n, bool)
-        return is_solid | (pair_sum(pairs, is_solid[pairs.j].astype(pairs.r.dtype), n) > 0)
-
-    def predict_velocity(visc_acc, visc_diag, add_forces, u, dt):
-        """Viscous predictor of eq (21) on the non-wall particles; wall rows get ``wall_u``.
-
-        'explicit' (the paper): u+ = u + dt (L(u) + a), with L = ``visc_acc`` the viscous
-        acceleration and a the body, buoyancy and repulsion accelerations (``add_forces`` adds
-        them). 'implicit':
-        u+ - theta dt L(u+) = u + dt ((1 - theta) L(u) + a). L is affine in u (the wall rows are
-        extrapolated with the prescribed wall velocity), so with G(v) the left side,
-        G(u + x) = G(u) + J x: BiCGSTAB (``jax.scipy.sparse.linalg.bicgstab``, differentiated
-        implicitly through ``lax.custom_linear_solve``) solves J x = rhs - G(u) from x = 0, J being
-        the linearisation of G (exact, G is affine), preconditioned by 1 / diag(J) when
-        ``visc_precond`` is 'jacobi'. Returns (u+, relative residual of the solve;
-        0 for 'explicit')."""
-        zero = jnp.zeros((), u.dtype)
-        if numerics.viscous_time == "explicit":
-            return jnp.where(active[:, None], u + dt * add_forces(visc_acc(u)), wall_u), zero
-        theta = numerics.viscous_theta
-        lap_u, d_lap = jax.linearize(visc_acc, u)  # L(u) and its (exact) linear part, one pass
-        rhs = jnp.where(active[:, None], u + dt * add_forces((1.0 - theta) * lap_u), wall_u)
-
-        def jac(v):  # J v, J = dG/du
-            return jnp.where(active[:, None], v - theta * dt * d_lap(v), v)
-
-        b = rhs - jnp.where(active[:, None], u - theta * dt * lap_u, u)  # rhs - G(u)
-        precond = None
-        if numerics.visc_precond == "jacobi":  # 1 / diag(J), J = I - theta dt d(visc_acc)/du
-            inv_diag = 1.0 / jnp.where(active[:, None], 1.0 - theta * dt * visc_diag(), 1.0)
-
-            def precond(v):
-                return inv_diag * v
-        x, _ = bicgstab(jac, b, x0=jnp.zeros_like(b), tol=numerics.visc_tol,
-                        maxiter=numerics.visc_maxiter, M=precond)
-        r = jax.lax.stop_gradient(jac(x) - b)
-        bn = jnp.linalg.norm(jax.lax.stop_gradient(b))
-        res = jnp.where(bn > 0, jnp.linalg.norm(r) / jnp.where(bn > 0, bn, 1.0), zero)
-        return u + x, res
-
-    wall_unknowns = numerics.wall_pressure == "extrapolated"
-    wall_normal = arrays.wall_normal
-
-    precond = numerics.preconditioner(n)
-    if precond == "multigrid":
-        lo_w = case.positions.min(axis=0) - dp  # walled directions: the particles' extent
-        hi_w = case.positions.max(axis=0) + dp
-        mg_grid = multigrid.make_cell_grid(np.where(periodic, 0.0, lo_w),
-                                           np.where(periodic, box, hi_w), periodic, dp, support,
-                                           cycles=numerics.mg_cycles)
-
-    def preconditioner(A, positions):
-        """The CG preconditioner of ``numerics.cg_precond`` for the PPE matrix A (eq 24)."""
-        if precond == "multigrid":
-            return ppe.multigrid_preconditioner(A, mg_grid, positions)
-        if precond == "jacobi":
-            return ppe.jacobi_preconditioner(A)
-        return None
-
-    def project(pairs, positions, psi, a, a_inv, rho_w, div, dt, p_prev, params: Params, u_pred,
-                hydrostatic=True):
-        """Eq (24)-(25) pressure of one step: solve the PPE with source ``div`` (the divergence to
-        remove) and weights from ``rho_w``; return (p, grad p, relative residual, CG iterations,
-        overflow). Walls per ``numerics.wall_pressure``: 'zero_gradient' drops wall pairs,
-        'extrapolated' makes the wall particles unknowns (ppe.wall_pressure_rhs with the
-        predicted velocity ``u_pred``; with ``hydrostatic`` False their rows get no body-force
-        increment, for a pressure correction)."""
-        w = ppe.ppe_weights(pairs, psi, rho_w, active, wall_unknowns=wall_unknowns)
-        if wall_unknowns:
-            unknowns = active | (pair_sum(pairs, w, n) > 0)
-            acc = hydrostatic_acceleration(rho_w, *split_body_force(params.body_force,
-                                                                    params.gravity, periodic))
-            if not hydrostatic:
-                acc = jnp.zeros_like(acc)
-            # box walls move tangentially: (u* - U_wall) . n = u* . n
-            wall_b = ppe.wall_pressure_rhs(pairs, w, rho_w, acc, u_pred, wall_normal, dt, n)
-            b = ppe.ppe_rhs(div, dt, psi, a, active, wall_b=wall_b, unknowns=unknowns)
-            grad_weight = None
-        else:
-            unknowns = active
-            b = ppe.ppe_rhs(div, dt, psi, a, active)
-            grad_weight = active[pairs.j]
-        p_start = p_prev if numerics.cg_warm_start else jnp.zeros_like(p_prev)
-        A = ppe.assemble_ppe(pairs, w, unknowns)
-        M = preconditioner(A, positions)
-        p, res = ppe.solve_pressure(
-            A, b, p_start, numerics.cg_tol, numerics.cg_maxiter, jacobi=False, M=M,
-            refine=numerics.cg_refine)
-        if numerics.count_cg:
-            cg_its = ppe.count_cg_iterations(
-                jax.lax.stop_gradient(A), jax.lax.stop_gradient(b),
-                jax.lax.stop_gradient(p_start), numerics.cg_tol, numerics.cg_maxiter,
-                jacobi=False, M=M, refine=numerics.cg_refine)
-        else:
-            cg_its = jnp.asarray(-1)
-        grad_p = operators.gradient(pairs, p, psi, a_inv, pair_weight=grad_weight)
-        return p, grad_p, res, cg_its, A.overflow
-
-    exact_inertia = numerics.body_inertia == "exact" and nb > 0
-    if exact_inertia and (case.body_volume is None or case.body_inertia is None):
-        raise ValueError("body_inertia='exact' needs the exact body volumes and moments of "
-                         f"inertia (Case.body_volume, Case.body_inertia); case {case.name!r} "
-                         "has none")
-
-    def rigidity(positions, u, psi, centroid, state: State, uniform_acc, dt):
-        """Eqs (9)-(11) on the solid particles at ``positions``: (u, body u_t, body omega); with
-        ``body_inertia='exact'`` the body's change is rescaled to its shape's exact volume and
-        moment of inertia (rigid.exact_inertia_velocities; ``uniform_acc`` (N, d) the body force
-        and reduced gravity per unit mass of the step)."""
-        if not exact_inertia:
-            return rigid.apply_rigidity(positions, u, psi, kind, body, nb, centroid,
-                                        displacement)
-        u_t, omega, r_js = rigid.exact_inertia_velocities(
-            positions, u, psi, body, nb, centroid, displacement, state.body_u, state.body_omega,
-            uniform_acc, dt, arrays.body_volume.astype(psi.dtype),
-            arrays.body_inertia.astype(psi.dtype), state.body_theta)
-        u_rigid = rigid.rigid_velocity(u_t, omega, r_js, body, nb)
-        return jnp.where(is_solid[:, None], u_rigid, u), u_t, omega
-
-    def contact_forces(pairs, params: Params):
-        """Eq (27) between bodies plus the body-wall contact force, per unit volume (N, d)."""
-        own_c, oth_c = phases.body_colors(pairs, kind, body, h)
-        f = rigid.repulsive_force(pairs, kind, body, own_c, oth_c, dp, params.repulsion)
-        wall_c = phases.wall_color(pairs, kind, h)
-        return f + rigid.wall_contact_force(pairs, kind, own_c, wall_c, dp, params.wall_repulsion)
-
-    def time_step(state: State, params: Params, central):
-        """Eq (18): dt = gamma min_j (h / |u_j|, Re h^2 rho_j / mu_j), over non-wall particles;
-        with ``force_dt`` also gamma sqrt(h / |a|), a the body force, buoyancy and contact
-        (eq 27 and body-wall) accelerations (beyond the paper).
-
-        Where the central form (14) acts (``central``), its longitudinal eigenvalue is three times
-        the Laplacian's (it is the Laplacian plus 2 grad div), so mu_j counts three times there:
-        without it SDR blew up at Rep = 0.01 and drifted off the centreline at Rep = 1
-        (experiments/sdr/NOTES.md)."""
-        speed = safe_norm(state.u)
-        u_max = jnp.max(jnp.where(active, speed, 0.0))
-        dt_adv = jnp.where(u_max > 0, h / jnp.where(u_max > 0, u_max, 1.0), jnp.inf)
-        visc_set = is_fluid if numerics.viscous_dt == "fluid" else active
-        mu_dt = jnp.where(central, CENTRAL_STIFFNESS * state.mu, state.mu)
-        dt_visc = jnp.min(jnp.where(visc_set, params.re * h * h * state.rho / mu_dt, jnp.inf))
-        if numerics.viscous_time == "implicit":
-            # no viscous limit (predict_velocity); the prescribed wall speeds join the advective
-            # limit, so that a flow started from rest by moving walls gets a finite first step
-            dt_visc = jnp.asarray(jnp.inf, dt_adv.dtype)
-            u_cfl = jnp.maximum(u_max, jnp.max(jnp.where(kind == WALL, safe_norm(wall_u), 0.0)))
-            dt_adv = jnp.where(u_cfl > 0, h / jnp.where(u_cfl > 0, u_cfl, 1.0), jnp.inf)
-        dt = gamma * jnp.minimum(dt_adv, dt_visc)
-        if numerics.force_dt:
-            f_drive, g_red = split_body_force(params.body_force, params.gravity, periodic)
-            g = safe_norm(g_red)
-            buoy = jnp.max(jnp.abs(1.0 - 1.0 / params.density_ratio)) * g if nb else 0.0
-            # body force, buoyancy and the contact forces of the last step (eq 27, wall contact)
-            acc = safe_norm(f_drive) + buoy + (state.a_contact if nb else 0.0)
-            dt_force = gamma * jnp.sqrt(h / jnp.where(acc > 0, acc, 1.0))
-            dt = jnp.where(acc > 0, jnp.minimum(dt, dt_force), dt)
-        return jnp.minimum(dt, numerics.dt_max), u_max
-
-    def shifted_positions(body_shift):
-        """The case's positions with every body's particles moved by ``body_shift`` (B, d)."""
-        return shift_bodies(arrays.positions, body, nb, body_shift)
 
     def init(params: Params, nbrs=None, body_shift=None, arrays_in: CaseArrays | None = None
              ) -> State:
@@ -494,285 +899,38 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         stepper's). The state is built by one compiled program that takes the arrays as an
         argument (op-by-op it took 12 s on a 576-particle cavity, compiled 1 s).
         """
+        nb = ctx.n_bodies
         if body_shift is not None:
             if not nb:
                 raise ValueError("body_shift given but the case has no bodies")
-            if jnp.shape(body_shift) != (nb, dim):
-                raise ValueError(f"body_shift must have shape ({nb}, {dim}), got "
+            if jnp.shape(body_shift) != (nb, ctx.dim):
+                raise ValueError(f"body_shift must have shape ({nb}, {ctx.dim}), got "
                                  f"{jnp.shape(body_shift)}")
         use = arrays if arrays_in is None else arrays_in
         if nbrs is None:
-            nbrs = allocate_at(shift_bodies(use.positions, use.body, nb, body_shift))
+            nbrs = nbr_fns.allocate(shift_bodies(use.positions, use.body, nb, body_shift)
+                                    + ctx.offset)
         return compiled_initial_state(params, nbrs, body_shift, use)
-
-    def initial_state(params: Params, nbrs, body_shift) -> State:
-        """The body of :func:`init`: properties, kernel sums, body frames at t = 0."""
-        r = shifted_positions(body_shift)
-        u = arrays.velocities
-        pairs = geometry(r, nbrs)
-        rho, mu = properties(pairs, params)
-        psi, _, _ = kernel_sums(pairs)
-        dtype = r.dtype
-        a_contact = jnp.zeros((), dtype)
-        if nb:
-            a_contact = rigid.contact_acceleration(contact_forces(pairs, params), rho, psi, body,
-                                                   nb)
-            ref = arrays.body_reference.astype(dtype)
-            if body_shift is not None:
-                ref = ref + jnp.asarray(body_shift, dtype)
-            bx = rigid.body_centroids(r, psi, body, nb, ref, displacement)
-            u, bu, bo = rigid.apply_rigidity(r, u, psi, kind, body, nb, bx, displacement)
-        else:
-            bx = jnp.zeros((0, dim), dtype)
-            bu = jnp.zeros((0, dim), dtype)
-            bo = jnp.zeros((0,) if dim == 2 else (0, 3), dtype)
-        return State(
-            r=r, u=u, p=jnp.zeros(n, dtype), rho=rho, mu=mu, t=jnp.zeros((), dtype),
-            step=jnp.zeros((), jnp.int32), body_x=bx, body_u=bu,
-            body_theta=rigid.initial_orientation(nb, dim, dtype), body_omega=bo,
-            a_contact=a_contact,
-        )
 
     @jax.jit
     def compiled_initial_state(params: Params, nbrs, body_shift, arrays_arg: CaseArrays):
-        return bind(arrays_arg).initial_state(params, nbrs, body_shift)
-
-    def allocate_at(r):
-        return nbr_fns.allocate(r + offset)
+        return initial_state(dataclasses.replace(ctx, arrays=arrays_arg), params, nbrs,
+                             body_shift)
 
     def allocate(state: State | None = None, extra_capacity: int = 0):
         """Host-side neighbour-list allocation at the state's (or the case's initial) positions."""
         r = arrays.positions if state is None else state.r
-        return nbr_fns.allocate(r + offset, extra_capacity=extra_capacity)
-
-    def finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its, visc_res, div_max,
-                    u_max, overflow, a_contact):
-        """The new :class:`State` and the step's :class:`Diagnostics` (escape and finiteness
-        checks); ``bodies`` = (body_x, body_u, body_theta, body_omega) at n + 1."""
-        bx_new, bu_new, theta_new, bo_new = bodies
-        new = State(
-            r=r_new, u=u_new, p=p, rho=rho, mu=mu, t=state.t + dt, step=state.step + 1,
-            body_x=bx_new, body_u=bu_new, body_theta=theta_new, body_omega=bo_new,
-            a_contact=a_contact,
-        )
-        lo = jnp.where(per_j, -jnp.inf, -0.5 * dp)
-        hi = jnp.where(per_j, jnp.inf, box_j + 0.5 * dp)
-        out = jnp.any((r_new < lo) | (r_new > hi), axis=-1) & active
-        finite = jnp.all(jnp.isfinite(r_new)) & jnp.all(jnp.isfinite(u_new)) & jnp.isfinite(dt)
-        diag = Diagnostics(
-            t=new.t, dt=dt, cg_residual=res, cg_iterations=jnp.asarray(cg_its, jnp.int32),
-            visc_residual=visc_res, div_max=div_max, u_max=u_max,
-            overflow=overflow.astype(bool),
-            n_escaped=jnp.sum(out).astype(jnp.int32), finite=finite, body_x=bx_new, body_u=bu_new,
-            body_theta=theta_new, body_omega=bo_new,
-        )
-        return new, diag
-
-    def step(carry, params: Params):
-        state, nbrs = carry
-        r, u = state.r, state.u
-        nbrs = nbrs.update(r + offset)
-        pairs_n = geometry(r, nbrs)
-        overflow = nbrs.did_buffer_overflow | pairs_n.overflow
-        # --- eq (18): adaptive time step
-        dt, u_max = time_step(state, params, central_mask(pairs_n))
-        if dt_reduce is not None:
-            dt = dt_reduce(dt)
-        # --- eq (20): artificial particle displacement, from the positions at time n
-        dr_shift = operators.shifting_displacement(pairs_n, n, u_max, dt, numerics.zeta, is_fluid)
-        # --- eq (19): predictor positions (walls fixed; bodies move with their rigid velocity)
-        r_plus = wrap(jnp.where((kind == WALL)[:, None], r, r + u * dt + dr_shift))
-        nbrs = nbrs.update(r_plus + offset)
-        pairs = geometry(r_plus, nbrs)
-        overflow = overflow | nbrs.did_buffer_overflow | pairs.overflow
-        psi, a, a_inv = kernel_sums(pairs)
-        # transport properties follow the moved interface (eqs 6-8)
-        rho, mu = properties(pairs, params)
-        body_x_plus = wrap(state.body_x + state.body_u * dt) if nb else state.body_x
-        # --- eq (21): viscous predictor u+ = u + dt/(rho Re) div(mu grad u) + forces
-        u_w = walls.wall_velocity(pairs, u, kind, wall_u)
-        pw = (operators.rigid_pair_weight(pairs, is_solid, body)
-              if nb and numerics.rigid_pairs == "exclude" else None)
-        a_contact = state.a_contact
-        if nb:
-            f_rep = contact_forces(pairs, params)
-            a_contact = rigid.contact_acceleration(f_rep, rho, psi, body, nb)
-
-        f_drive, g_red = split_body_force(params.body_force, params.gravity, periodic)
-        g_acc = f_drive + (1.0 - 1.0 / rho)[:, None] * g_red  # body force and reduced gravity
-
-        def add_forces(visc):  # + body force, buoyancy and repulsion (27), per unit mass
-            acc = visc + g_acc
-            return acc + f_rep / rho[:, None] if nb else acc
-
-        def visc_acc(v):  # div(mu grad v) / (rho Re) with v's wall rows extrapolated (eq 21)
-            v_w = walls.wall_velocity(pairs, v, kind, wall_u)
-            return viscous_term(pairs, v_w, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
-
-        def visc_diag():  # diagonal of visc_acc as a linear map, for the Jacobi preconditioner
-            return viscous_diagonal(pairs, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
-
-        u_plus, visc_res = predict_velocity(visc_acc, visc_diag, add_forces, u, dt)
-        u_plus = walls.wall_velocity(pairs, u_plus, kind, wall_u)
-        # --- eqs (22)-(23): intermediate number density and density
-        div_plus = operators.divergence(pairs, u_plus, psi, a_inv)
-        rho_plus = rho * (1.0 - dt * div_plus)
-        # --- eq (24): pressure Poisson equation (walls per numerics.wall_pressure), warm start
-        p, grad_p, res, cg_its, a_over = project(pairs, r_plus, psi, a, a_inv, rho_plus,
-                                                 div_plus, dt, state.p, params, u_plus)
-        overflow = overflow | a_over
-        # --- eq (25): corrector
-        u_new = jnp.where(active[:, None], u_plus - dt * grad_p / rho_plus[:, None], wall_u)
-        div_new = operators.divergence(pairs, walls.wall_velocity(pairs, u_new, kind, wall_u),
-                                       psi, a_inv)
-        div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
-        # --- eqs (9)-(11): rigidity constraint on the corrected velocity
-        if nb:
-            u_new, bu_new, bo_new = rigidity(r_plus, u_new, psi, body_x_plus, state, g_acc, dt)
-        # --- eq (26): r^{n+1} = r^n + (u^n + u^{n+1}) dt / 2 + dr^n (fluid)
-        r_new = r + 0.5 * (u + u_new) * dt + dr_shift
-        if nb:
-            # solids: the rigid motion with the same mean velocities (exact, keeps distances)
-            du = 0.5 * (state.body_u + bu_new) * dt
-            dth = 0.5 * (state.body_omega + bo_new) * dt
-            bsafe = jnp.minimum(body, nb - 1)
-            lever = jax.vmap(displacement)(r, state.body_x[bsafe])
-            bx_new = wrap(state.body_x + du)
-            r_solid = bx_new[bsafe] + rigid.rotate(lever, dth[bsafe])
-            r_new = jnp.where(is_solid[:, None], r_solid, r_new)
-            lever_new = rigid.rotate(lever, dth[bsafe])
-            u_new = jnp.where(
-                is_solid[:, None], bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new),
-                u_new
-            )
-            theta_new = rigid.advance_orientation(state.body_theta, dth)
-        else:
-            bx_new, bu_new, bo_new, theta_new = (
-                state.body_x, state.body_u, state.body_omega, state.body_theta)
-        r_new = wrap(jnp.where((kind == WALL)[:, None], r, r_new))
-        u_new = jnp.where((kind == WALL)[:, None], u_w, u_new)
-        bodies = (bx_new, bu_new, theta_new, bo_new)
-        new, diag = finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
-                                visc_res, div_max, u_max, overflow, a_contact)
-        return (new, nbrs), diag
-
-    def central_proxy(state: State):
-        """The particles of :func:`central_mask` for the eq-(18) limit of the midpoint step, taken
-        before its single pair pass: the solids and every particle whose interpolated viscosity
-        (eqs 7-8, from the previous step) differs from the fluid's, i.e. that has a solid
-        neighbour. (N,) bool."""
-        if form == "component":
-            return jnp.zeros(n, bool)
-        if form == "central":
-            return jnp.ones(n, bool)
-        return is_solid | (jnp.abs(state.mu - 1.0) > 1e-9)
-
-    def step_midpoint(carry, params: Params):
-        """One second-order step (``time_scheme='midpoint'``; the stages are listed in
-        :class:`jsph.config.Numerics`). One neighbour update and one pair geometry, at r_h."""
-        state, nbrs = carry
-        r, u = state.r, state.u
-        # --- eq (18): adaptive time step
-        dt, u_max = time_step(state, params, central_proxy(state))
-        if dt_reduce is not None:
-            dt = dt_reduce(dt)
-        half = 0.5 * dt
-        is_wall = (kind == WALL)[:, None]
-        # --- half drift: fluid r + u dt/2, bodies their rigid motion over dt/2, walls fixed
-        r_h = jnp.where(is_wall, r, r + half * u)
-        if nb:
-            bsafe = jnp.minimum(body, nb - 1)
-            lever = jax.vmap(displacement)(r, state.body_x[bsafe])
-            bx_h = wrap(state.body_x + half * state.body_u)
-            r_solid = bx_h[bsafe] + rigid.rotate(lever, half * state.body_omega[bsafe])
-            r_h = jnp.where(is_solid[:, None], r_solid, r_h)
-        else:
-            bx_h = state.body_x
-        r_h = wrap(r_h)
-        nbrs = nbrs.update(r_h + offset)
-        pairs = geometry(r_h, nbrs)
-        overflow = nbrs.did_buffer_overflow | pairs.overflow
-        psi, a, a_inv = kernel_sums(pairs)
-        rho, mu = properties(pairs, params)  # eqs (6)-(8) at the midpoint
-        pw = (operators.rigid_pair_weight(pairs, is_solid, body)
-              if nb and numerics.rigid_pairs == "exclude" else None)
-        f_drive, g_red = split_body_force(params.body_force, params.gravity, periodic)
-        f_b = f_drive + (1.0 - 1.0 / rho)[:, None] * g_red
-        g_acc = f_b  # the volume-independent part (body force, reduced gravity)
-        a_contact = state.a_contact
-        if nb:
-            f_rep = contact_forces(pairs, params)
-            a_contact = rigid.contact_acceleration(f_rep, rho, psi, body, nb)
-            f_b = f_b + f_rep / rho[:, None]
-
-        def visc_acc(v):  # div(mu grad v) / (rho Re) with v's wall rows extrapolated (eq 21)
-            v_w = walls.wall_velocity(pairs, v, kind, wall_u)
-            return viscous_term(pairs, v_w, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
-
-        # --- eq (21), two stages: the viscous term at the midpoint velocity (the previous
-        # pressure gradient stands in for the projection there)
-        grad_p_prev = operators.gradient(pairs, state.p, psi, a_inv,
-                                         pair_weight=None if wall_unknowns else active[pairs.j])
-        u_mid = u + half * (visc_acc(u) + f_b - grad_p_prev / rho[:, None])
-        u_star = jnp.where(active[:, None], u + dt * (visc_acc(u_mid) + f_b), wall_u)
-        u_star = walls.wall_velocity(pairs, u_star, kind, wall_u)
-        # --- eq (24) with the divergence of the end configuration
-        div_star = end_divergence(operators.velocity_gradient(pairs, u_star, psi, a_inv), dt)
-        p, grad_p, res, cg_its, a_over = project(pairs, r_h, psi, a, a_inv, rho, div_star, dt,
-                                                 state.p, params, u_star)
-        overflow = overflow | a_over
-        # --- eq (25): corrector
-        u_new = jnp.where(active[:, None], u_star - dt * grad_p / rho[:, None], wall_u)
-        for _ in range(numerics.projection_passes - 1):  # defect correction of the projection
-            u_w = walls.wall_velocity(pairs, u_new, kind, wall_u)
-            resid = end_divergence(operators.velocity_gradient(pairs, u_w, psi, a_inv), dt)
-            q, grad_q, res, _, _ = project(pairs, r_h, psi, a, a_inv, rho, resid, dt,
-                                           jnp.zeros_like(p), params, u_new, hydrostatic=False)
-            p = p + q
-            u_new = jnp.where(active[:, None], u_new - dt * grad_q / rho[:, None], wall_u)
-        # --- eqs (9)-(11): rigidity at the midpoint configuration
-        if nb:
-            u_new, bu_new, bo_new = rigidity(r_h, u_new, psi, bx_h, state, g_acc, dt)
-        # --- eq (20) at r_h, bounded, with the Taylor correction of the shifted velocity
-        dr_shift = operators.shifting_displacement(
-            pairs, n, u_max, dt, numerics.zeta, is_fluid,
-            cap=numerics.shift_cap if numerics.shift_cap > 0 else None)
-        u_avg = walls.wall_velocity(pairs, 0.5 * (u + u_new), kind, wall_u)
-        grad_avg = operators.velocity_gradient(pairs, u_avg, psi, a_inv)
-        r_new = r + half * (u + u_new) + dr_shift
-        u_new = jnp.where(is_fluid[:, None], taylor_shift_velocity(u_new, grad_avg, dr_shift),
-                          u_new)
-        if nb:
-            dth = half * (state.body_omega + bo_new)
-            bx_new = wrap(state.body_x + half * (state.body_u + bu_new))
-            lever_new = rigid.rotate(lever, dth[bsafe])
-            r_new = jnp.where(is_solid[:, None], bx_new[bsafe] + lever_new, r_new)
-            u_new = jnp.where(is_solid[:, None],
-                              bu_new[bsafe] + rigid.omega_cross(bo_new[bsafe], lever_new), u_new)
-            theta_new = rigid.advance_orientation(state.body_theta, dth)
-        else:
-            bx_new, bu_new, bo_new, theta_new = (
-                state.body_x, state.body_u, state.body_omega, state.body_theta)
-        r_new = wrap(jnp.where(is_wall, r, r_new))
-        u_new = jnp.where(is_wall, walls.wall_velocity(pairs, u_new, kind, wall_u), u_new)
-        div_new = operators.divergence(pairs, u_new, psi, a_inv)  # at r_h (diagnostic)
-        div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
-        bodies = (bx_new, bu_new, theta_new, bo_new)
-        new, diag = finish_step(state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
-                                jnp.zeros((), dt.dtype), div_max, u_max, overflow, a_contact)
-        return (new, nbrs), diag
-
-    if numerics.time_scheme == "midpoint":
-        step = step_midpoint  # noqa: F811
+        return nbr_fns.allocate(r + ctx.offset, extra_capacity=extra_capacity)
 
     def bind(other: CaseArrays) -> Stepper:
         """This stepper reading ``other`` (equal shapes; traced inside ``jit``)."""
-        return make_stepper(case, numerics, dt_reduce, arrays=other)
+        return make_stepper(case, numerics, dt_reduce, arrays=other, stages=ctx.stages)
 
-    return Stepper(init=init, step=step, allocate=allocate, displacement=displacement,
-                   geometry=geometry, numerics=numerics, h=h, rebuild=rebuild, arrays=arrays,
-                   bind=bind, initial_state=initial_state)
-
+    return Stepper(init=init, step=functools.partial(STEPS[numerics.time_scheme], ctx, dt_reduce),
+                   allocate=allocate, displacement=ctx.displacement,
+                   geometry=functools.partial(pair_pass, ctx), numerics=numerics, h=ctx.h,
+                   rebuild=rebuild, arrays=arrays, bind=bind,
+                   initial_state=functools.partial(initial_state, ctx), context=ctx)
 
 def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
                  segment: int | None = None, light_carry: bool | str = True):

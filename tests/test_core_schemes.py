@@ -171,3 +171,31 @@ def test_fluid_at_rest_under_a_wall_normal_body_force_stays_at_rest():
         speeds.append(np.asarray(s.u)[case.kind == FLUID])
     assert float(np.max(speeds[1][:, 0])) > 0.05  # the x force drives the flow
     np.testing.assert_allclose(speeds[0], speeds[1], atol=1e-12)
+
+
+@pytest.mark.parametrize("scheme", ["midpoint", "paper"])
+def test_a_swapped_stage_is_the_one_the_step_calls(scheme):
+    """``Stages(time_step=...)`` replaces eq (18) in both schemes, through ``bind`` too: a rule
+    returning half the default dt gives diag.dt exactly half the default's on the first step
+    (same state in), and the other stages are untouched (the default record reproduces the
+    default step bit for bit)."""
+    from jsph.step import Stages, time_step
+
+    def half_dt(ctx, state, params, central):
+        dt, u_max = time_step(ctx, state, params, central)
+        return 0.5 * dt, u_max
+
+    num = Numerics(time_scheme=scheme)
+    case = taylor_green(re=100.0, resolution=10, t_end=0.1, numerics=num)
+    dts = {}
+    variants = (("none", None), ("default", Stages()), ("half", Stages(time_step=half_dt)))
+    for name, stages in variants:
+        st = make_stepper(case, num, stages=stages)
+        st = st.bind(st.arrays)
+        s = st.init(case.params)
+        (s1, _), d = jax.jit(st.step)((s, st.allocate(s)), case.params)
+        dts[name] = (float(d.dt), np.asarray(s1.r))
+    assert dts["default"][0] == dts["none"][0]
+    np.testing.assert_array_equal(dts["default"][1], dts["none"][1])
+    assert dts["half"][0] == pytest.approx(0.5 * dts["none"][0], rel=1e-12)
+    assert not np.array_equal(dts["half"][1], dts["none"][1])

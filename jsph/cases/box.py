@@ -57,6 +57,37 @@ def _extent(spec):
     return c - np.array([ex, ey]), c + np.array([ex, ey])
 
 
+def check_box_numbers(lengths, dp: float, re: float, repulsion: float, wall_repulsion: float,
+                      numerics: Numerics):
+    """The scalar inputs shared by the 2-D and 3-D box builders, each against its allowed range,
+    and the resolution: every box length must hold at least 8 spacings and two kernel supports
+    (the periodic minimum image and the wall layers need them)."""
+    axes = "xyz"[:len(lengths)]
+    for axis, length in zip(axes, lengths, strict=True):
+        check_range(f"l{axis}", float(length), 0.0, math.inf, low_open=True)
+    check_range("re", re, 0.0, math.inf, low_open=True)
+    check_range("dp", dp, 0.0, math.inf, low_open=True)
+    check_range("repulsion", repulsion, 0.0, 1e6)
+    check_range("wall_repulsion", wall_repulsion, 0.0, 1e6)
+    support = 3.0 * numerics.h_factor * dp
+    for axis, length in zip(axes, lengths, strict=True):
+        if length / dp < 8 or length < 2.0 * support + dp:
+            raise ValueError(
+                f"resolution too coarse: l{axis} = {length} holds {length / dp:.1f} spacings of "
+                f"dp = {dp}; at least 8 spacings and 2 kernel supports ({2 * support:.3g}) are "
+                "needed")
+
+
+def check_body_clears_walls(k: int, spec: dict, lo, hi, periodic, lengths, dp: float):
+    """Body ``k`` (extent [lo, hi]) must stay half a spacing inside every walled direction."""
+    for ax, (per, length) in enumerate(zip(periodic, lengths, strict=True)):
+        if not per and (lo[ax] < 0.5 * dp or hi[ax] > length - 0.5 * dp):
+            raise ValueError(
+                f"body {k} ({spec['shape']} at {tuple(spec['center'])}) crosses a wall: its "
+                f"extent [{lo[ax]:.4g}, {hi[ax]:.4g}] along axis {'xyz'[ax]} leaves "
+                f"[0, {length:g}]")
+
+
 def build_box(
     name: str,
     lx: float,
@@ -85,26 +116,14 @@ def build_box(
     (:func:`jsph.rigid.wall_contact_force`, beyond the paper; 0 = off).
     """
     numerics = numerics or Numerics()
-    check_range("lx", lx, 0.0, math.inf, low_open=True)
-    check_range("ly", ly, 0.0, math.inf, low_open=True)
-    check_range("re", re, 0.0, math.inf, low_open=True)
-    check_range("dp", dp, 0.0, math.inf, low_open=True)
-    check_range("repulsion", repulsion, 0.0, 1e6)
-    check_range("wall_repulsion", wall_repulsion, 0.0, 1e6)
+    check_box_numbers((lx, ly), dp, re, repulsion, wall_repulsion, numerics)
     for s in SIDES:
         check_choice(f"sides.{s}", sides.get(s), ("wall", "periodic"))
     for a, b in (("left", "right"), ("bottom", "top")):
         if (sides[a] == "periodic") != (sides[b] == "periodic"):
             raise ValueError(
-                f"side {a!r} is {sides[a]!r} but side {b!r} is {sides[b]!r}: a periodic side must be "
-                f"paired with a periodic opposite side"
-            )
-    support = 3.0 * numerics.h_factor * dp
-    for length, axis in ((lx, "lx"), (ly, "ly")):
-        if length / dp < 8 or length < 2.0 * support + dp:
-            raise ValueError(
-                f"resolution too coarse: {axis} = {length} holds {length / dp:.1f} spacings of dp = {dp}; "
-                f"at least 8 spacings and 2 kernel supports ({2 * support:.3g}) are needed"
+                f"side {a!r} is {sides[a]!r} but side {b!r} is {sides[b]!r}: a periodic side must "
+                "be paired with a periodic opposite side"
             )
     wall_speed = {s: 0.0 for s in SIDES} | dict(wall_speed or {})
     walled = {s: sides[s] == "wall" for s in SIDES}
@@ -114,12 +133,7 @@ def build_box(
     body_pts, body_ids = [], []
     for k, spec in enumerate(bodies):
         lo, hi = _extent(spec)
-        for ax, (per, length) in enumerate(zip(periodic, (lx, ly))):
-            if not per and (lo[ax] < 0.5 * dp or hi[ax] > length - 0.5 * dp):
-                raise ValueError(
-                    f"body {k} ({spec['shape']} at {tuple(spec['center'])}) crosses a wall: its extent "
-                    f"[{lo[ax]:.4g}, {hi[ax]:.4g}] along axis {ax} leaves [0, {length}]"
-                )
+        check_body_clears_walls(k, spec, lo, hi, periodic, (lx, ly), dp)
         for m in range(k):
             other = bodies[m]
             pts_k = _body_points(spec, dp)

@@ -14,7 +14,7 @@ import numpy as np
 
 from jsph import geometry
 from jsph.case import Case, Params
-from jsph.cases.box import wall_layer_count
+from jsph.cases.box import check_body_clears_walls, check_box_numbers, wall_layer_count
 from jsph.config import Numerics, check_choice, check_range
 from jsph.phases import FLUID, SOLID, WALL
 
@@ -113,12 +113,8 @@ def build_box3d(
     """
     numerics = numerics or Numerics()
     lengths = _vector3("lengths", lengths)
-    for axis, length in zip("xyz", lengths, strict=True):
-        check_range(f"l{axis}", float(length), 0.0, math.inf, low_open=True)
-    check_range("re", re, 0.0, math.inf, low_open=True)
-    check_range("dp", dp, 0.0, math.inf, low_open=True)
-    check_range("repulsion", repulsion, 0.0, 1e6)
-    check_range("wall_repulsion", wall_repulsion, 0.0, 1e6)
+    check_box_numbers(tuple(float(x) for x in lengths), dp, re, repulsion, wall_repulsion,
+                      numerics)
     for k, spec in enumerate(bodies):
         _check_body(k, spec)
     for f in FACES:
@@ -128,13 +124,6 @@ def build_box3d(
         if (lo == "periodic") != (hi == "periodic"):
             raise ValueError(f"face {axis}- is {lo!r} but face {axis}+ is {hi!r}: a periodic face "
                              "must be paired with a periodic opposite face")
-    support = 3.0 * numerics.h_factor * dp
-    for length, axis in zip(lengths, "xyz", strict=True):
-        if length / dp < 8 or length < 2.0 * support + dp:
-            raise ValueError(
-                f"resolution too coarse: l{axis} = {length} holds {length / dp:.1f} spacings of "
-                f"dp = {dp}; at least 8 spacings and 2 kernel supports ({2 * support:.3g}) are "
-                "needed")
     wall_velocity = dict(wall_velocity or {})
     for f in wall_velocity:
         check_choice("wall_velocity face", f, FACES)
@@ -156,12 +145,7 @@ def build_box3d(
     body_pts = []
     for k, spec in enumerate(bodies):
         lo, hi = _extent(spec)
-        for ax in range(3):
-            if not periodic[ax] and (lo[ax] < 0.5 * dp or hi[ax] > lengths[ax] - 0.5 * dp):
-                raise ValueError(
-                    f"body {k} ({spec['shape']} at {tuple(spec['center'])}) crosses a wall: its "
-                    f"extent [{lo[ax]:.4g}, {hi[ax]:.4g}] along axis {'xyz'[ax]} leaves "
-                    f"[0, {lengths[ax]:g}]")
+        check_body_clears_walls(k, spec, lo, hi, periodic, lengths, dp)
         pts = _body_points(spec, dp)
         for m in range(k):
             if np.any(_body_contains(bodies[m], pts)):
