@@ -14,7 +14,8 @@ Default ``Numerics()`` otherwise. Run it on an otherwise idle machine:
     python benchmarks/bench_3d.py [--cases tgv16,duct20,sphere6] [--precisions float64,float32]
                                   [--chunk 5] [--reps 3] [--machine cpu2core]
 
-writes benchmarks/results/three_d_<machine>.json (after every case).
+writes benchmarks/results/three_d_<machine>.json after every case, replacing the rows of the
+same case and precision and keeping the others (each row names its own commit and command).
 """
 
 from __future__ import annotations
@@ -35,7 +36,11 @@ CASES = {"tgv16": ("taylor_green_3d", {"resolution": 16}),
          "duct20": ("duct", {"resolution": 20}),
          "duct26": ("duct", {"resolution": 26}),
          "sphere6": ("sphere", {"resolution": 6.0}),
-         "sphere8": ("sphere", {"resolution": 8.0})}
+         "sphere8": ("sphere", {"resolution": 8.0}),
+         # ten Cate et al. 2002's whole box at d/dp 6 (165862 particles; not in the default list:
+         # about a minute per step here, run it with --chunk 1 --reps 1)
+         "tencate6": ("sphere", {"resolution": 6.0, "width": 100.0 / 15.0,
+                                 "height": 160.0 / 15.0, "z0": 8.5})}
 
 
 def build(name):
@@ -101,7 +106,8 @@ def main(argv=None):
     sys.path.insert(0, ROOT)
     from jsph.provenance import git_info, machine_info
     path = os.path.join(HERE, "results", f"three_d_{a.machine}.json")
-    rows = []
+    rows = json.load(open(path))["rows"] if os.path.exists(path) else []
+    git, command = git_info(ROOT), " ".join(sys.argv)
     for name in a.cases.split(","):
         for precision in a.precisions.split(","):
             cmd = [sys.executable, __file__, "--one", f"{name}:{precision}",
@@ -111,11 +117,11 @@ def main(argv=None):
                 row = {"key": name, "precision": precision, "error": r.stderr[-2000:]}
             else:
                 row = json.loads(r.stdout.strip().splitlines()[-1])
-            rows.append(row)
+            row.update(git=git, command=command)
+            rows = [x for x in rows if (x["key"], x["precision"]) != (name, precision)] + [row]
             print(json.dumps(row), flush=True)
             with open(path, "w") as fh:
-                json.dump({"benchmark": "bench_3d", "command": " ".join(sys.argv),
-                           "git": git_info(ROOT), "machine": machine_info(), "rows": rows},
+                json.dump({"benchmark": "bench_3d", "machine": machine_info(), "rows": rows},
                           fh, indent=1)
     return 0
 

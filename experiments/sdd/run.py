@@ -4,7 +4,8 @@ u_y(t), and the viscous time-step question (eq 18 applied to all particles vs th
 Usage: python experiments/sdd/run.py [table|resolution|dt|implicit|all] [--res R] [--scheme S]
        python experiments/sdd/run.py exact_inertia --res R (Numerics(body_inertia='exact'))
        python experiments/sdd/run.py bottom --res R [--cw 100] (to t = 50, body-wall contact)
-       python experiments/sdd/run.py production --res 18 [--viscous-time implicit] [--resume]
+       python experiments/sdd/run.py production --res 18 [--v 100] [--viscous-time implicit]
+                                     [--resume]
 Writes experiments/sdd/results/*.csv and summary JSON files, then plot.py draws the figures.
 Runs in float64 on the CPU. Raw outputs go to experiments/sdd/runs/ (not committed).
 """
@@ -101,6 +102,8 @@ def main(argv=None):
                    help="d/dp for the Table 1 sweep and for 'production'")
     p.add_argument("--viscous-time", default="explicit", choices=("explicit", "implicit"),
                    help="Numerics.viscous_time of the 'production' run")
+    p.add_argument("--v", type=float, default=100.0,
+                   help="viscosity ratio V of the 'production' run (tag res<R>_whm_V<V>...)")
     p.add_argument("--resume", action="store_true", help="continue the 'production' run")
     p.add_argument("--analyse-only", action="store_true",
                    help="'bottom': analyse runs/<tag> as it stands, without running")
@@ -109,11 +112,11 @@ def main(argv=None):
                         " runs made before the defaults changed; the implicit runs are 'paper')")
     a = p.parse_args(argv)
     sfx = scheme_tag(a.scheme)
-    if a.what == "production":  # one WHM V = 100 run at d/dp --res, checkpointed every 100 steps
+    if a.what == "production":  # one WHM run (V = --v) at d/dp --res, checkpointed every 100 steps
         implicit = a.viscous_time == "implicit"
         scheme = "paper" if implicit else a.scheme  # the midpoint step is explicit only
-        tag = f"res{a.res:g}_whm_V100" + ("_implicit" if implicit else sfx)
-        one_run(tag, a.res, 100, viscous_time=a.viscous_time, resume=a.resume,
+        tag = f"res{a.res:g}_whm_V{a.v:g}" + ("_implicit" if implicit else sfx)
+        one_run(tag, a.res, a.v, viscous_time=a.viscous_time, resume=a.resume,
                 checkpoint_every=4, quiet=False, scheme=scheme)
         return 0
     if a.what == "bottom":  # to the bottom wall (t = 50) with the body-wall contact force
