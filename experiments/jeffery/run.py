@@ -125,31 +125,35 @@ def write(rows):
            "d(phi)/dt = -G (a^2 sin^2 + cos^2) / (a^2 + 1) (confinement and Rep > 0 not "
            "corrected)")
     for r in rows:
-        ref = jeffery_rate(np.radians(r["angle_deg"]), r["aspect"])
+        # Jeffery's rate is a function of the current orientation: compare the rate at the end of
+        # the run with his rate at the axis angle there (the axis turns by up to 3 degrees)
+        ref = jeffery_rate(np.radians(r["axis_angle_end_deg"]), r["aspect"])
+        ref0 = jeffery_rate(np.radians(r["angle_deg"]), r["aspect"])
         om = np.asarray(r["series"]["omega"])
         change = settle_change(r["series"]["t"], om[:, 2])
         base = {"resolution": {"b_over_dp": r["b_over_dp"]}, "n_particles": r["n_particles"],
                 "re": r["re"], "angle_deg": r["angle_deg"], "aspect": r["aspect"]}
         metrics.append(summary.relative_error(
-            f"omega_z / G at phi = {r['angle_deg']:g} deg against Jeffery", r["omega_z_over_G"],
-            float(ref), src, **base))
+            f"omega_z / G at the end of the run started at phi = {r['angle_deg']:g} deg, against "
+            f"Jeffery's rate at the axis angle then ({r['axis_angle_end_deg']:.2f} deg)",
+            r["omega_z_over_G"], float(ref), src, **base))
         metrics.append(summary.own_value(
             f"change of omega_z / G over the last 20 % of the run, phi = {r['angle_deg']:g} deg",
             change, "ours, no reference", **base))
-        r["ref"], r["change"] = float(ref), change
+        r["ref"], r["ref0"], r["change"] = float(ref), float(ref0), change
         table.append(
             f"| {r['angle_deg']:g} | {r['b_over_dp']:g} | {r['n_particles']} | {r['re']:g} | "
-            f"{r['t']:.3f} | {r['steps']} | {r['omega_z_over_G']:.4f} | {ref:.4f} | "
-            f"{100 * (r['omega_z_over_G'] - ref) / abs(ref):+.1f} % | {change:.1e} | "
-            f"{r['omega_xy_max']:.1e} | {r['axis_angle_end_deg']:.2f} | "
-            f"{r['seconds_per_step']:.2f} |")
+            f"{r['t']:.3f} | {r['steps']} | {r['axis_angle_end_deg']:.2f} | "
+            f"{r['omega_z_over_G']:.4f} | {ref:.4f} | "
+            f"{100 * (r['omega_z_over_G'] - ref) / abs(ref):+.1f} % | {ref0:.4f} | "
+            f"{change:.1e} | {r['omega_xy_max']:.1e} | {r['seconds_per_step']:.2f} |")
     if len(rows) >= 2:
         lo = min(rows, key=lambda r: abs(r["ref"]))
         hi = max(rows, key=lambda r: abs(r["ref"]))
         ratio = hi["omega_z_over_G"] / lo["omega_z_over_G"]
         metrics.append(summary.relative_error(
             f"ratio of omega_z at phi = {hi['angle_deg']:g} to phi = {lo['angle_deg']:g} deg",
-            ratio, hi["ref"] / lo["ref"], src + "; the ratio is a^2 for phi = 90 / 0 deg",
+            ratio, hi["ref"] / lo["ref"], src + "; at the end angles (a^2 for exactly 90 / 0 deg)",
             resolution={"b_over_dp": hi["b_over_dp"]}, n_particles=hi["n_particles"],
             re=hi["re"], aspect=hi["aspect"]))
     summary.write_summary(os.path.join(HERE, "summary.json"), "jeffery", metrics,
@@ -166,8 +170,8 @@ def write(rows):
     ax.legend(fontsize=8)
     phi = np.linspace(0, np.pi, 181)
     bx.plot(np.degrees(phi), -jeffery_rate(phi, ASPECT), "k-", label="Jeffery 1922 (Stokes)")
-    bx.plot([r["angle_deg"] for r in rows], [-r["omega_z_over_G"] for r in rows], "o",
-            label="jsph, end of run")
+    bx.plot([r["axis_angle_end_deg"] % 180 for r in rows], [-r["omega_z_over_G"] for r in rows],
+            "o", label="jsph, end of run (at its axis angle then)")
     bx.set(xlabel="axis angle phi from the flow (deg)", ylabel="-d(phi)/dt / G")
     bx.legend(fontsize=8)
     fig.tight_layout()
@@ -185,14 +189,23 @@ def write(rows):
              "(1922), unbounded Stokes flow; what is compared is the rate at three points of "
              "the orbit, not its period (a whole orbit, 15.7 / G, is about 130 times these runs "
              "at Rep 0.1).", "",
-             "| phi (deg) | b/dp | particles | Rep | t G | steps | omega_z / G | Jeffery | error "
-             "| change over the last 20 % | max(abs(omega_x), abs(omega_y)) / G | phi at the end "
-             "(deg) | s per step |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|", *table, ""]
+             "Jeffery's rate depends on the current orientation, so the rate at the end of each "
+             "run is compared with his rate at the axis angle then (phi_end); his rate at the "
+             "starting angle is listed beside it.", "",
+             "| phi_0 (deg) | b/dp | particles | Rep | t G | steps | phi_end (deg) | "
+             "omega_z / G at the end | Jeffery at phi_end | error | Jeffery at phi_0 | change "
+             "over the last 20 % | max(abs(omega_x), abs(omega_y)) / G | s per step |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|", *table, ""]
     if len(rows) >= 2:
         lines += [f"Ratio of the rates at phi = {hi['angle_deg']:g} and {lo['angle_deg']:g} "
-                  f"deg: {ratio:.3f} (Jeffery {hi['ref'] / lo['ref']:.3f}).", ""]
-    lines += ["Figure: `jeffery.png` (left: spin-up at each angle, dotted Jeffery; right: "
+                  f"deg: {ratio:.3f} (Jeffery at the end angles {hi['ref'] / lo['ref']:.3f}; "
+                  f"{hi['ref0'] / lo['ref0']:.3f} at the starting angles).", ""]
+    lines += ["The rates still change at the end (the column 'change over the last 20 %'): the "
+              "body spins up in about one viscous time b^2 / nu (Rep / G), but its disturbance "
+              "crosses the box only in (8b)^2 / nu = 64 Rep / G, 53 times these runs, so the "
+              "figures are the rate in the confined box during its approach, not a settled "
+              "value.", "",
+              "Figure: `jeffery.png` (left: spin-up at each angle, dotted Jeffery; right: "
               "Jeffery's rate over the orbit and ours at the end of each run).", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
