@@ -1,12 +1,15 @@
 """Coarse model, fine data: the viscosity ratio V of SDD calibrated at d/dp 6 against the disc's
 settling-velocity history computed at d/dp 11.
 
-The practical use of a differentiable solver: an expensive trajectory (here our own d/dp 11 run,
-``experiments/sdd/results/res11_whm_V100_midpoint.csv``, 26128 particles, V = 100, default
-``Numerics()``) is the data, and a cheap model (d/dp 6, 8508 particles, same numerics) gets the
-effective parameter that reproduces it. The fitted V absorbs the coarse model's resolution error
-(its body is 4.8 % too large in particle volume, its boundary layers under-resolved); it is an
-effective value, not a measurement of the true V = 100.
+The practical use of a differentiable solver: an expensive trajectory (here our own d/dp 11 run
+at V = ``--data-v``, ``experiments/sdd/results/res11_whm_V<V>_midpoint.csv`` from
+``experiments/sdd/run.py production --res 11 --v <V>``, 26128 particles, default ``Numerics()``)
+is the data, and a cheap model (d/dp 6, 8508 particles, same numerics; its uncalibrated run at
+the data's V is ``res6_whm_V<V>_midpoint.csv``) gets the effective parameter that reproduces it.
+At V = 100 the disc is rigid to within the resolution error and V is not identifiable (see
+RESULTS.md); at V of 1 to 10 u_y(t) depends on V. The fitted V absorbs the coarse model's
+resolution error (its body is 4.8 % too large in particle volume, its boundary layers
+under-resolved); it is an effective value, not a measurement of the true V.
 
 Residual: u_y of the model after each of its steps k (time t_k, from the model's own eq-18 steps)
 minus the fine history interpolated linearly at t_k, over the steps k = 1..m of each window
@@ -16,10 +19,11 @@ Jacobian through every step) from V = ``--start``. The spread of the recovered v
 two ways: across the windows, and as the formal standard error of log V at the optimum (which
 treats the misfit as independent noise; the misfit here is model error, so it is a formal figure).
 For each fit the model's u_y(30) and y(30) are also given beside the fine run's and the coarse
-run's at V = 100.
+run's at the data's V.
 
-Usage: python experiments/twin/coarse_to_fine.py [--windows 10,30] [--start 100]
-float64, CPU. Writes results/coarse_to_fine_sdd_res6_from_res11.json and coarse_to_fine.png.
+Usage: python experiments/twin/coarse_to_fine.py [--data-v 100] [--windows 10,30] [--start V]
+float64, CPU. Writes results/coarse_to_fine_sdd_res6_from_res11[_V<V>].json and
+coarse_to_fine[_V<V>].png (no suffix for V = 100).
 """
 
 from __future__ import annotations
@@ -59,8 +63,15 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 RES = os.path.join(HERE, "results")
 SDD = os.path.join(ROOT, "experiments", "sdd", "results")
-FINE = "res11_whm_V100_midpoint"  # d/dp 11, V = 100, Numerics() (midpoint step, explicit viscous)
-COARSE = "res6_whm_V100_midpoint"  # d/dp 6, V = 100, the same numerics: the uncalibrated model
+
+
+def tags(v):
+    """(fine data, uncalibrated coarse model) run tags at V = v: d/dp 11 and 6, Numerics()."""
+    return f"res11_whm_V{v:g}_midpoint", f"res6_whm_V{v:g}_midpoint"
+
+
+def suffix(v):
+    return "" if v == 100 else f"_V{v:g}"
 
 
 def load_history(tag):
@@ -82,12 +93,16 @@ def steps_to(t_hist, t_end):
 def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--windows", default="10,30", help="comma-separated window ends T")
-    p.add_argument("--start", type=float, default=100.0)
+    p.add_argument("--data-v", type=float, default=100.0, help="V of the fine data run")
+    p.add_argument("--start", type=float, default=None, help="start value (default --data-v)")
     p.add_argument("--max-iter", type=int, default=12)
     a = p.parse_args(argv)
     windows = [float(x) for x in a.windows.split(",")]
-    t_f, y_f, u_f = load_history(FINE)
-    t_c, y_c, u_c = load_history(COARSE)
+    if a.start is None:
+        a.start = a.data_v
+    fine, coarse = tags(a.data_v)
+    t_f, y_f, u_f = load_history(fine)
+    t_c, y_c, u_c = load_history(coarse)
     num = Numerics()
     case = sdd.build(resolution=6.0, viscosity_ratio=a.start, numerics=num)
     n_total = steps_to(t_c, 30.0) + 2  # a little past t = 30, where u_y(30) is read
@@ -147,32 +162,35 @@ def main(argv=None):
 
 def write(case, a, fits, t_f, y_f, u_f, t_c, y_c, u_c, n_total, wall_forward):
     vs = np.array([f["v_fit"] for f in fits])
+    fine, _ = tags(a.data_v)
     info = {"case": "sdd", "what": "V at d/dp 6 calibrated against our d/dp 11 u_y(t) history "
             "(self-referenced: both are jsph runs; the fitted V is an effective parameter of the "
             "coarse model)",
             "method": "Gauss-Newton in log V (jsph.calibrate.fit_gauss_newton)",
             "model": {"resolution": 6.0, "n_particles": case.n, "n_steps": n_total,
                       "numerics": "Numerics() (midpoint step, extrapolated walls)"},
-            "data": {"file": f"experiments/sdd/results/{FINE}.csv", "resolution": 11.0,
-                     "n_particles": 26128, "V": 100.0, "y30_uy30": at30(t_f, y_f, u_f)},
-            "uncalibrated_model_V100_y30_uy30": at30(t_c, y_c, u_c),
+            "data": {"file": f"experiments/sdd/results/{fine}.csv", "resolution": 11.0,
+                     "n_particles": 26128, "V": a.data_v, "y30_uy30": at30(t_f, y_f, u_f)},
+            "uncalibrated_model_y30_uy30": at30(t_c, y_c, u_c), "uncalibrated_V": a.data_v,
             "v_start": a.start, "fits": fits,
             "spread_across_windows": {"min": float(vs.min()), "max": float(vs.max()),
                                       "ratio": float(vs.max() / vs.min())},
             "wall_seconds_forward": wall_forward, "precision": "float64",
             "device": "cpu (2 cores), shared with one other job", "git": git_info(ROOT)}
     os.makedirs(RES, exist_ok=True)
-    with open(os.path.join(RES, "coarse_to_fine_sdd_res6_from_res11.json"), "w") as fh:
+    with open(os.path.join(RES, f"coarse_to_fine_sdd_res6_from_res11{suffix(a.data_v)}.json"),
+              "w") as fh:
         json.dump(info, fh, indent=1)
-    plot(info, t_f, u_f, t_c, u_c)
+    plot(info, t_f, u_f, t_c, u_c, os.path.join(HERE, f"coarse_to_fine{suffix(a.data_v)}.png"))
     write_results_md()
     print(json.dumps({k: v for k, v in info.items() if k != "fits"}, indent=1), flush=True)
 
 
-def plot(info, t_f, u_f, t_c, u_c):
+def plot(info, t_f, u_f, t_c, u_c, path):
+    v = info["data"]["V"]
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
-    ax.plot(t_f, u_f, "k-", lw=2.2, label="data: d/dp 11, V = 100")
-    ax.plot(t_c, u_c, "C7--", label="model d/dp 6, V = 100 (uncalibrated)")
+    ax.plot(t_f, u_f, "k-", lw=2.2, label=f"data: d/dp 11, V = {v:g}")
+    ax.plot(t_c, u_c, "C7--", label=f"model d/dp 6, V = {v:g} (uncalibrated)")
     for f, c in zip(info["fits"], ("C0", "C1", "C2", "C3"), strict=False):
         ax.plot(f["t"], f["u_y"], color=c, lw=1.2,
                 label=f"model d/dp 6, V = {f['v_fit']:.3g} (fit to t <= {f['window_t_end']:g})")
@@ -187,7 +205,7 @@ def plot(info, t_f, u_f, t_c, u_c):
     inset.set_title("model - data", fontsize=7)
     inset.tick_params(labelsize=6)
     fig.tight_layout()
-    fig.savefig(os.path.join(HERE, "coarse_to_fine.png"), dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 

@@ -91,10 +91,10 @@ def write_results_md():
                   "2 cores one L-BFGS iteration (reverse mode through 20 steps of 8508 particles, "
                   "line search included) took 2-3 min, and the run was stopped after 2 iterations "
                   "(V 1.5 -> 1.54, D 1.5 -> 1.08; true 3 and 1.25)."]
-    c2f = os.path.join(RES, "coarse_to_fine_sdd_res6_from_res11.json")
-    if os.path.exists(c2f):
-        lines += coarse_to_fine_lines(json.load(open(c2f)))
-    else:
+    c2f = sorted(glob.glob(os.path.join(RES, "coarse_to_fine_sdd_res6_from_res11*.json")))
+    for path in c2f:
+        lines += coarse_to_fine_lines(json.load(open(path)))
+    if not any(json.load(open(path))["data"]["V"] == 100 for path in c2f):
         lines += ["", "`experiments/twin/coarse_to_fine.py` (V of a d/dp 6 model calibrated by "
                   "Gauss-Newton to our d/dp 11 settling history at V = 100) has no committed "
                   "result, because V is not identifiable there. Run of 2026-12-18 (fd96844, "
@@ -110,17 +110,24 @@ def write_results_md():
                   "depends on V (V of 1 to 10)."]
     lines += ["", "Figures: `twin_<method>.png` (V and loss per optimiser step)"
               + (", `twin_joint*.png`" if joints else "")
-              + (", `coarse_to_fine.png`" if os.path.exists(c2f) else "") + ".", ""]
+              + "".join(f", `coarse_to_fine{c2f_suffix(json.load(open(path)))}.png`"
+                        for path in c2f) + ".", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
+
+
+def c2f_suffix(r):
+    return "" if r["data"]["V"] == 100 else f"_V{r['data']['V']:g}"
 
 
 def coarse_to_fine_lines(r):
     """RESULTS.md rows of experiments/twin/coarse_to_fine.py."""
     d, m = r["data"], r["model"]
-    y0, u0 = r["uncalibrated_model_V100_y30_uy30"]
-    lines = ["", "## Coarse model, fine data: V at d/dp 6 calibrated to our d/dp 11 history", "",
-             "`python experiments/twin/coarse_to_fine.py`: the settling velocity u_y(t) of our "
+    y0, u0 = r.get("uncalibrated_model_y30_uy30") or r["uncalibrated_model_V100_y30_uy30"]
+    lines = ["", "## Coarse model, fine data: V at d/dp 6 calibrated to our d/dp 11 history "
+             f"at V = {d['V']:g}", "",
+             f"`python experiments/twin/coarse_to_fine.py --data-v {d['V']:g}`: the settling "
+             "velocity u_y(t) of our "
              f"d/dp {d['resolution']:g} run ({d['n_particles']} particles, V = {d['V']:g}) is the "
              f"data; the model is SDD at d/dp {m['resolution']:g} ({m['n_particles']} particles, "
              f"{m['numerics']}), V fitted by Gauss-Newton in log V from V = {r['v_start']:g} on "
@@ -141,7 +148,7 @@ def coarse_to_fine_lines(r):
     yd, ud = d["y30_uy30"]
     sp = r["spread_across_windows"]
     lines += ["", f"Data (d/dp {d['resolution']:g}): y(30) {yd:.4f}, u_y(30) {ud:.4f}; "
-              f"uncalibrated model (d/dp {m['resolution']:g}, V = 100): y(30) {y0:.4f}, "
+              f"uncalibrated model (d/dp {m['resolution']:g}, V = {d['V']:g}): y(30) {y0:.4f}, "
               f"u_y(30) {u0:.4f}. Fitted V across the windows: {sp['min']:.4g} to "
               f"{sp['max']:.4g} (ratio {sp['ratio']:.3g})."]
     return lines
