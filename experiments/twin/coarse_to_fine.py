@@ -81,7 +81,10 @@ def load_history(tag):
 
 
 def at30(t, y, u):
-    """y(30) and u_y(30) of a history, interpolated linearly."""
+    """y(30) and u_y(30) of a history, interpolated linearly; None where it ends before t = 30
+    (np.interp would return the last value)."""
+    if t[-1] < 30.0 - 1e-9:
+        return None
     return float(np.interp(30.0, t, y)), float(np.interp(30.0, t, u))
 
 
@@ -105,7 +108,9 @@ def main(argv=None):
     t_c, y_c, u_c = load_history(coarse)
     num = Numerics()
     case = sdd.build(resolution=6.0, viscosity_ratio=a.start, numerics=num)
-    n_total = steps_to(t_c, 30.0) + 2  # a little past t = 30, where u_y(30) is read
+    # past t = 30, where u_y(30) is read, with room for a fitted V whose eq-18 steps are smaller
+    # (at V = 1.6e8 the 243 steps of the start value reached t = 26.2 only)
+    n_total = int(1.3 * steps_to(t_c, 30.0)) + 2
     stepper, nbrs, traj = trajectory_fn(case, num, n_total)  # the forward runs to t = 30
     t_fj, u_fj = jnp.asarray(t_f), jnp.asarray(u_f)
 
@@ -152,7 +157,8 @@ def main(argv=None):
                      "formal_std_log_v": hist[-1]["formal_std_log"][0],
                      "rms_misfit_start": float(np.sqrt(hist[0]["loss"] / m)),
                      "rms_misfit_fit": float(np.sqrt(hist[-1]["loss"] / m)),
-                     "model_y30_uy30_at_fit": at30(t, y, u), "iterations": len(hist),
+                     "model_y30_uy30_at_fit": at30(t, y, u), "model_t_end": float(t[-1]),
+                     "iterations": len(hist),
                      "history": hist, "wall_seconds_fit": wall_fit, "t": t.tolist(),
                      "u_y": u.tolist()})
         print(f"T = {T:g}: V = {v:.4f} ({len(hist)} iterations, {wall_fit:.0f} s)", flush=True)

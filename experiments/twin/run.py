@@ -140,10 +140,12 @@ def coarse_to_fine_lines(r):
              "| y(30), u_y(30) of the fitted model | iterations | wall s |",
              "|---|---|---|---|---|---|---|---|"]
     for f in r["fits"]:
-        y, u = f["model_y30_uy30_at_fit"]
+        at = f["model_y30_uy30_at_fit"]
+        at = (f"{at[0]:.4f}, {at[1]:.4f}" if at else
+              f"not reached (the run ended at t = {f['model_t_end']:.2f})")
         lines.append(f"| {f['window_t_end']:g} | {f['n_residuals']} | {f['v_fit']:.4g} | "
                      f"{f['formal_std_log_v']:.2g} | {f['rms_misfit_start']:.2e} -> "
-                     f"{f['rms_misfit_fit']:.2e} | {y:.4f}, {u:.4f} | {f['iterations']} | "
+                     f"{f['rms_misfit_fit']:.2e} | {at} | {f['iterations']} | "
                      f"{f['wall_seconds_fit']:.0f} |")
     yd, ud = d["y30_uy30"]
     sp = r["spread_across_windows"]
@@ -151,6 +153,8 @@ def coarse_to_fine_lines(r):
               f"uncalibrated model (d/dp {m['resolution']:g}, V = {d['V']:g}): y(30) {y0:.4f}, "
               f"u_y(30) {u0:.4f}. Fitted V across the windows: {sp['min']:.4g} to "
               f"{sp['max']:.4g} (ratio {sp['ratio']:.3g})."]
+    if r.get("interpretation"):
+        lines += ["", r["interpretation"]]
     return lines
 
 
