@@ -5,10 +5,11 @@ Cases (each size in its own subprocess, so that its peak RSS is its own):
   taylor_green_3d at 16 / 24 / 32 across (periodic in every direction, Re 100);
   duct at 20 / 26 across (walls on four sides, Re 1);
   sphere (``jsph run sphere``'s closed box, oil E4, a free sphere) at d/dp 6 and 8.
-Per case: the compile time of a ``--chunk``-step rollout (first call, minus one timed chunk),
-seconds per step as the minimum over ``--reps`` timed chunks after it, particle-steps per second
-from that, the mean CG iterations per step from a separate untimed chunk with
-``Numerics(count_cg=True)``, the overflow flag, and the subprocess's peak RSS (ru_maxrss).
+Per case: the compile time of a ``--chunk``-step rollout (ahead of time, lower + compile),
+seconds per step as the minimum over ``--reps`` timed chunks after one untimed chunk,
+particle-steps per second from that, the mean CG iterations per step from a separate untimed
+chunk with ``Numerics(count_cg=True)``, the overflow flag, and the subprocess's peak RSS
+(ru_maxrss).
 Default ``Numerics()`` otherwise. Run it on an otherwise idle machine:
 
     python benchmarks/bench_3d.py [--cases tgv16,duct20,sphere6] [--precisions float64,float32]
@@ -66,11 +67,13 @@ def measure(name, precision, chunk, reps):
         st = make_stepper(case, Numerics(count_cg=count))
         s = st.init(case.params)
         nb = st.allocate(s)
-        roll = jax.jit(make_rollout(st, chunk, checkpoint=False))
-        t0 = time.perf_counter()
+        t0 = time.perf_counter()  # ahead-of-time: the compile alone (the first chunk from rest
+        # is cheaper than the later ones, so first call minus a later chunk underestimates it)
+        roll = jax.jit(make_rollout(st, chunk, checkpoint=False)).lower(
+            s, nb, case.params).compile()
+        compile_s = time.perf_counter() - t0
         (s, nb), d = roll(s, nb, case.params)
         jax.block_until_ready(s.r)
-        first = time.perf_counter() - t0
         if count:
             out["cg_iterations_per_step"] = float(np.mean(np.asarray(d.cg_iterations)))
             break
@@ -82,7 +85,7 @@ def measure(name, precision, chunk, reps):
             times.append(time.perf_counter() - t0)
         out["s_per_step_min"] = min(times) / chunk
         out["s_per_step_all"] = [t / chunk for t in times]
-        out["compile_s"] = first - min(times)
+        out["compile_s"] = compile_s
         out["particle_steps_per_s"] = case.n / out["s_per_step_min"]
         out["overflow"] = bool(np.any(np.asarray(d.overflow)))
         out["finite"] = bool(np.all(np.asarray(d.finite)))
@@ -114,7 +117,8 @@ def main(argv=None):
                    "--chunk", str(a.chunk), "--reps", str(a.reps)]
             r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
             if r.returncode:
-                row = {"key": name, "precision": precision, "error": r.stderr[-2000:]}
+                row = {"key": name, "precision": precision, "returncode": r.returncode,
+                       "error": r.stderr[-2000:]}  # -9 with no stderr: killed (memory)
             else:
                 row = json.loads(r.stdout.strip().splitlines()[-1])
             row.update(git=git, command=command)
