@@ -39,7 +39,8 @@ CASES = {"tgv16": ("taylor_green_3d", {"resolution": 16}),
          "sphere6": ("sphere", {"resolution": 6.0}),
          "sphere8": ("sphere", {"resolution": 8.0}),
          # ten Cate et al. 2002's whole box at d/dp 6 (165862 particles; not in the default list:
-         # about a minute per step here, run it with --chunk 1 --reps 1)
+         # killed for memory on the 24 GiB CPU host in both precisions; for a larger host or a
+         # GPU, with --chunk 1 --reps 1)
          "tencate6": ("sphere", {"resolution": 6.0, "width": 100.0 / 15.0,
                                  "height": 160.0 / 15.0, "z0": 8.5})}
 

@@ -17,9 +17,10 @@ Units: l_c = d, u_c = sqrt(g d), t_c = sqrt(d / g) (as SDD), so Re_g = rho_f sqr
 at 127.5 mm = 8.5 d), as in the input file of the same example (in.lbdem); not checked against
 the paper's text here. ``resolution`` is d / dp.
 
-The full box at d/dp 6 is about 166 000 particles with its walls, hours on a 2-core CPU; the defaults are a
-small box (2.5 x 2.5 x 3.5 d, 15 000 particles at d/dp 6, walls included) and a short run
-(t = 5) for ``jsph run sphere``.
+The full box at d/dp 6 is 165 862 particles with its walls and does not fit in 24 GiB (its
+benchmark process was killed at 24.3 GB resident, float32 and float64: benchmarks/bench_3d.py
+``tencate6``); the defaults are a small box (2.5 x 2.5 x 3.5 d, 15 341 particles at d/dp 6,
+walls included) and a short run (t = 5) for ``jsph run sphere``.
 """
 
 from __future__ import annotations
