@@ -106,7 +106,8 @@ class PPEMatrix(eqx.Module):
     w: (N, K) pair weights w_ij of :func:`ppe_weights`; diag: (N,) sum_j w_ij (1 on wall rows and
     empty rows); active: (N,) bool, False on wall rows (identity there); overflow: () bool, some
     row has more than K coupled neighbours (its surplus pairs were dropped: the host must
-    reallocate and redo the step).
+    reallocate and redo the step); unit: (N,) bool, the rows :func:`ppe_matvec` applies as the
+    identity (wall rows, and active rows without a coupled neighbour; diag 1 on both).
     """
 
     nbr: jax.Array
@@ -114,6 +115,7 @@ class PPEMatrix(eqx.Module):
     diag: jax.Array
     active: jax.Array
     overflow: jax.Array
+    unit: jax.Array
 
 
 def ell_width(pairs: Pairs, n: int) -> int:
@@ -144,7 +146,7 @@ def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPE
         nbr = jnp.where(coupled, pairs.j, pairs.i).reshape(n, k)
         d = jnp.sum(w_ell, axis=1)
         return PPEMatrix(nbr=nbr, w=w_ell, diag=jnp.where(active & (d > 0), d, 1.0),
-                         active=active, overflow=jnp.zeros((), bool))
+                         active=active, overflow=jnp.zeros((), bool), unit=~(active & (d > 0)))
     width = ell_width(pairs, n) if width is None else int(width)
     i, j, w = pairs.i, pairs.j, jnp.where(coupled, weights, 0.0)
     if not pairs.sorted:
@@ -162,13 +164,21 @@ def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPE
     d = jnp.sum(w_ell, axis=1)
     diag = jnp.where(active & (d > 0), d, 1.0)
     return PPEMatrix(nbr=nbr, w=w_ell, diag=diag, active=active,
-                     overflow=jnp.max(counts, initial=0) > width)
+                     overflow=jnp.max(counts, initial=0) > width, unit=~(active & (d > 0)))
 
 
 def ppe_matvec(A: PPEMatrix, p):
-    """A p = diag_i p_i - sum_k w_ik p_nbr(i,k) on active rows, p_i on wall rows (eq 24)."""
-    lap = A.diag * p - jnp.sum(A.w * p[A.nbr], axis=1)
-    return jnp.where(A.active, lap, p)
+    """A p = sum_k w_ik (p_i - p_nbr(i,k)) on active rows, p_i on the ``unit`` rows (eq 24).
+
+    The operator diag_i p_i - sum_k w_ik p_nbr(i,k) (diag is the row sum) in difference form, for
+    its rounding: in the diagonal form each product is of the order of diag |p| while the result
+    is of the order of |b|, so float32 carries an error of about eps diag |p| / |b| relative to b,
+    which grows with the pressure level and with the resolution (the scale of p over that of its
+    Laplacian); the difference of neighbours' pressures is exact or nearly so, and the error falls
+    to about eps sum_k w_ik |p_i - p_nbr| / |b| (tests/test_ppe.py measures both forms).
+    """
+    lap = jnp.sum(A.w * (p[:, None] - p[A.nbr]), axis=1)
+    return jnp.where(A.unit, p, lap)
 
 
 def jacobi_preconditioner(A: PPEMatrix):
@@ -192,6 +202,26 @@ def multigrid_preconditioner(A: PPEMatrix, grid: multigrid.CellGrid, positions):
     return precond
 
 
+def without_constants(A: PPEMatrix, v):
+    """v less its mean over the coupled rows (~``A.unit``), the unit rows left as they are.
+
+    The coupled rows of eq (24) form a weighted graph Laplacian (a coupled row couples only to
+    coupled rows), so the constant on them is an exact null vector of :func:`ppe_matvec`; CG keeps
+    to the range when its right-hand side and preconditioner output are free of it (the iterate
+    cannot drift along the constant: in float32 a drifting level eats the digits of p_i - p_j)."""
+    free = ~A.unit
+    mean = jnp.sum(jnp.where(free, v, 0.0)) / jnp.maximum(jnp.sum(free), 1)
+    return jnp.where(free, v - mean, v)
+
+
+def _range_preconditioner(A: PPEMatrix, M):
+    """P M P with P = :func:`without_constants` (P alone for M None): symmetric, positive on the
+    range of A."""
+    if M is None:
+        return lambda r: without_constants(A, r)
+    return lambda r: without_constants(A, M(without_constants(A, r)))
+
+
 def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=None,
                    refine: int = 0):
     """Solve A p = b with CG from ``p0``; returns (p, relative residual).
@@ -206,7 +236,9 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     7.8e-5 after one pass (5 more), so there the limit was not the drift. The corrections carry
     no derivative: the solve is differentiated implicitly as an exact solve through the first
     CG alone.
-    The pressure is returned with zero mean over the active particles (the level is arbitrary).
+    The right-hand side and the preconditioner are kept to the range of A
+    (:func:`without_constants`; the constant is the null space of the coupled rows). The pressure
+    is returned with zero mean over the active particles (the level is arbitrary).
     """
     active = A.active
 
@@ -215,6 +247,8 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
 
     if M is None and jacobi:
         M = jacobi_preconditioner(A)
+    M = _range_preconditioner(jax.lax.stop_gradient(A), M)
+    b = without_constants(jax.lax.stop_gradient(A), b)
     p0 = jnp.where(active, p0, 0.0)
     p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter, M=M)
     bnorm = jnp.linalg.norm(jax.lax.stop_gradient(b))
@@ -244,9 +278,10 @@ def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, 
     algorithm (same stopping rule |r| <= tol |b|, same preconditioner choice) counts them. Not
     used in the time step.
     """
-    if M is None:
-        diag = A.diag if jacobi else jnp.ones_like(b)
-        M = lambda r: r / diag  # noqa: E731
+    if M is None and jacobi:
+        M = jacobi_preconditioner(A)
+    M = _range_preconditioner(A, M)
+    b = without_constants(A, b)
 
     def matvec(x):
         return ppe_matvec(A, x)

@@ -135,8 +135,8 @@ def test_rhs_consistent_with_null_space(channel):
 
 def test_row_layout_equals_pair_form(channel):
     """The ELL matrix of assemble_ppe is the pair-form operator: its product with random vectors
-    agrees with ppe_apply to rounding (1e-12 of |A||x|; the row form sums diag p_i - sum w p_j,
-    the pair form sum w (p_i - p_j), so they differ only by float64 reassociation). The fixture's
+    agrees with ppe_apply to rounding (1e-12 of |A||x|; both sum w (p_i - p_j), in different
+    orders, so they differ only by float64 reassociation). The fixture's
     pairs are unsorted (no compaction), which exercises the sorting path; the stepper's compacted
     i-sorted pairs are checked the same way."""
     rng = np.random.default_rng(11)
@@ -160,6 +160,38 @@ def test_row_layout_equals_pair_form(channel):
     ref = np.asarray(ppe.ppe_apply(pairs, w, channel.active, x))
     got = np.asarray(ppe.ppe_matvec(A2, x))
     assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max() * 10
+
+
+def test_float32_product_keeps_its_accuracy_at_a_high_pressure_level(channel):
+    """ppe_matvec in float32 against the float64 product of the same (float32-rounded) weights
+    and vector, for a smooth pressure on a level of 1e3 (the pressure of a step is fixed up to a
+    constant, and its scale over its Laplacian's grows with the resolution). The difference form
+    rounds each term of the order of w |p_i - p_j|, so the error stays within a few eps32 (1.2e-7)
+    of sum_k w |p_i - p_j| (measured: 0.39 of it, a relative error of 5.6e-8 in A p; bound 2);
+    the diagonal form diag p_i - sum w p_j, evaluated here beside it, rounds terms of the order
+    of diag |p| (measured: relative error 3.2e-4, 5.8e3 times the difference form's; bound
+    1e3). It is what ppe_matvec computed before, and it limits float32 CG to a true residual of
+    about eps diag |p| / |b|."""
+    A = _matrix(channel)
+    x = np.asarray(channel.case.positions)[:, 0]
+    y = np.asarray(channel.case.positions)[:, 1]
+    p = 1e3 + np.cos(2 * np.pi * x / x.max()) * np.sin(np.pi * y)
+    A32 = jax.tree_util.tree_map(
+        lambda v: v.astype(jnp.float32) if v.dtype == jnp.float64 else v, A)
+    p32 = jnp.asarray(p, jnp.float32)
+    A64 = jax.tree_util.tree_map(
+        lambda v: v.astype(jnp.float64) if v.dtype == jnp.float32 else v, A32)
+    ref = np.asarray(ppe.ppe_matvec(A64, p32.astype(jnp.float64)))
+    got = np.asarray(ppe.ppe_matvec(A32, p32), np.float64)
+    act = np.asarray(A.active)
+    scale = np.asarray(jnp.sum(jnp.abs(A64.w * (p32[:, None] - p32[A64.nbr])), axis=1))
+    eps = float(jnp.finfo(jnp.float32).eps)
+    err = np.abs(got - ref)[act]
+    assert err.max() <= 2 * eps * scale[act].max(), (err.max(), eps * scale[act].max())
+    diag_form = np.asarray(jnp.where(A32.unit, p32, A32.diag * p32
+                                     - jnp.sum(A32.w * p32[A32.nbr], axis=1)), np.float64)
+    err_diag = np.abs(diag_form - ref)[act]
+    assert np.linalg.norm(err_diag) > 1e3 * np.linalg.norm(err), (err_diag.max(), err.max())
 
 
 def test_row_layout_overflow_is_flagged(channel):

@@ -13,7 +13,7 @@ so the true values reproduce the data exactly; the time steps follow each parame
 eq-18 rule, so step k of the model and of the data coincide in time only at the optimum.
 
 Usage: python experiments/twin/joint.py [--res 6] [--steps 30] [--true 3,1.25] [--start 1.5,1.5]
-       [--method lbfgs|gn]
+       [--method lbfgs|gn] [--rtol 1e-6] [--max-iter 40]
 float64, CPU. Writes results/joint_sdd_res<R>[_gn].json and twin_joint[_gn].png; run.py's RESULTS.md
 writer lists it.
 """
@@ -57,6 +57,8 @@ def main(argv=None):
     p.add_argument("--start", type=pair, default=[1.5, 1.5])
     p.add_argument("--max-iter", type=int, default=40)
     p.add_argument("--method", choices=["lbfgs", "gn"], default="lbfgs")
+    p.add_argument("--rtol", type=float, default=1e-6,
+                   help="stop when the largest relative change of a value falls below it")
     a = p.parse_args(argv)
     num = Numerics()
     truth = dict(zip(NAMES, a.true, strict=True))
@@ -88,10 +90,10 @@ def main(argv=None):
     start = dict(zip(NAMES, a.start, strict=True))
     if a.method == "gn":
         fit, hist = fit_gauss_newton(lambda v: series(v)[0] - target, start, steps=a.max_iter,
-                                     rtol=1e-6, callback=report)
+                                     rtol=a.rtol, callback=report)
         method = "Gauss-Newton (jsph.calibrate.fit_gauss_newton), joint (V, D)"
     else:
-        fit, hist = fit_positive(loss, start, steps=a.max_iter, rtol=1e-6, callback=report)
+        fit, hist = fit_positive(loss, start, steps=a.max_iter, rtol=a.rtol, callback=report)
         method = "optax lbfgs, joint (V, D)"
     wall_fit = time.perf_counter() - t0
     errors = {k: abs(fit[k] - truth[k]) / truth[k] for k in NAMES}
@@ -99,6 +101,7 @@ def main(argv=None):
             "n_particles": case.n, "n_steps": a.steps, "t_window": float(t_window),
             "true": truth, "start": start, "fit": fit,
             "rel_errors_against_the_synthetic_truth": errors, "optimiser_steps": len(hist),
+            "rtol": a.rtol, "max_iter": a.max_iter,
             "history": hist, "wall_seconds_data": wall_data, "wall_seconds_fit": wall_fit,
             "numerics": "Numerics() (midpoint step, extrapolated walls)",
             "precision": "float64", "device": "cpu (2 cores)"}
