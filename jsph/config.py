@@ -37,8 +37,9 @@ class Numerics:
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
     cg_refine: passes of iterative refinement after CG (jsph.ppe.solve_pressure: CG on the true
     residual until |b - A p| <= cg_tol |b|; no iteration when CG met it already), 0 to 3;
-    default 0. Measured in a 1M-particle float32 channel (benchmarks/bench_million.py): true
-    residual 1.1e-4 after CG, 7.8e-5 after one pass (5 more iterations).
+    default 0. Measured in a 1M-particle float32 channel (benchmarks/bench_f32_residual.py): true
+    residual 4.4e-5 after CG (13 iterations), 1.4e-5 after one pass (2 more), the level float32
+    storage of p allows there; a second pass gains nothing.
     cg_fail: stop the run (instead of warning) when a pressure solve ends with a relative residual
     above 100 cg_tol, or an implicit viscous solve above 100 visc_tol (the iteration limit was
     reached before convergence).

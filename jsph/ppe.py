@@ -232,10 +232,14 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     and CG solves A dp = r from zero until |b - A (p + dp)| <= tol |b| (no iteration when p
     already meets it), for a first CG that stopped on its own updated residual while the true
     one is larger (float32 drift) or at ``maxiter``. Measured in a 1M-particle float32 channel
-    (benchmarks/bench_million.py): true residual 1.1e-4 after CG (26 iterations, tol 1e-6),
-    7.8e-5 after one pass (5 more), so there the limit was not the drift. The corrections carry
-    no derivative: the solve is differentiated implicitly as an exact solve through the first
-    CG alone.
+    (benchmarks/bench_f32_residual.py, true residual evaluated in float64, tol 1e-6): 4.4e-5
+    after CG (13 iterations), 1.4e-5 after one pass (2 more), no lower after two. We read that
+    floor as float32's storage of p (an estimate, not a measurement: rounding each p_j by up to
+    eps |p_j| moves a row of about 35 couplings by about eps diag |p| / sqrt(35), 1.2e-5 of |b|
+    there). With the product in diagonal form (before 2026-12-18) the same step took 44
+    iterations to 8.8e-5, the product's own rounding (eps diag |p| / |b| = 7.2e-5). The
+    corrections carry no derivative: the solve is differentiated implicitly as an exact solve
+    through the first CG alone.
     The right-hand side and the preconditioner are kept to the range of A
     (:func:`without_constants`; the constant is the null space of the coupled rows). The pressure
     is returned with zero mean over the active particles (the level is arbitrary).

@@ -43,6 +43,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 
 
+def _loss_span(r):
+    """'first -> last' loss of a fit's history ('-' without one)."""
+    h = r.get("history") or []
+    if not h or "loss" not in h[0]:
+        return "-"
+    return f"{h[0]['loss']:.3g} -> {h[-1]['loss']:.3g}"
+
+
 def write_results_md():
     rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(RES, "twin_*.json")))]
     lines = ["# Twin experiment: recover V from a synthetic SDD trajectory", "",
@@ -72,8 +80,8 @@ def write_results_md():
                   "`Numerics()` (midpoint step, extrapolated walls). Errors are against the "
                   "synthetic truth (a self-consistency check of the fit, not a validation).", "",
                   "| method | d/dp | particles | steps (t) | true (V, D) | start | recovered | "
-                  "errors | optimiser steps | wall s |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "errors | optimiser steps | objective (its own): first -> last step | wall s |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in joints:
             tv, st, ft = r["true"], r["start"], r["fit"]
             er = r["rel_errors_against_the_synthetic_truth"]
@@ -84,7 +92,8 @@ def write_results_md():
                 f"({st['viscosity_ratio']:g}, {st['density_ratio']:g}) | "
                 f"({ft['viscosity_ratio']:.5f}, {ft['density_ratio']:.6f}) | "
                 f"{100 * er['viscosity_ratio']:.2g} %, {100 * er['density_ratio']:.2g} % | "
-                f"{r['optimiser_steps']} | {r['wall_seconds_fit']:.0f} |")
+                f"{r['optimiser_steps']} | {_loss_span(r)} | {r['wall_seconds_fit']:.0f} |")
+        lines += [f"- {r['method'].split(',')[0]}: {r['note']}" for r in joints if r.get("note")]
     else:
         lines += ["", "The joint fit of V and D (`python experiments/twin/joint.py`, optax L-BFGS "
                   "through `jsph.calibrate.fit_positive`) has no committed run yet: on the shared "
