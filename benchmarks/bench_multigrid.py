@@ -2,7 +2,7 @@
 
 The state is SDD's (a disc, D = 1.25, V = 100, settling in the closed 8 x 24 box, zero-gradient
 walls, the paper's time scheme) at d/dp ``--resolutions``; N grows as resolution^2 (d/dp 65 is
-about 1.0M particles; the case builder's own limit of 60 is bypassed here). For each size:
+827 871 particles; the case builder's own limit of 60 is bypassed here). For each size:
 
 - ``steps`` real steps with ``cg_precond='multigrid'`` and ``count_cg=True`` from rest: CG
   iterations of each step's own solve (warm-started, ``cg_tol``), then the same steps again
