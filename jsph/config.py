@@ -33,7 +33,8 @@ class Numerics:
     force_dt: add the force limit gamma sqrt(h / |a|), a the body force and buoyancy plus the
     largest body acceleration of the contact forces (eq 27, body-wall) of the previous step (not
     in the paper; it matters for the first steps from rest and in contact).
-    cg_tol / cg_maxiter: pressure solve. count_cg: also count the CG
+    cg_tol / cg_maxiter: pressure solve (a cg_tol below 8 eps of the working precision, 9.5e-7
+    in float32, is raised to it: jsph.ppe.attainable_tol). count_cg: also count the CG
     iterations with a replica solve (diagnostics only; about doubles the pressure-solve cost).
     cg_refine: passes of iterative refinement after CG (jsph.ppe.solve_pressure: CG on the true
     residual until |b - A p| <= cg_tol |b|; no iteration when CG met it already), 0 to 3;

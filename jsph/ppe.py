@@ -222,6 +222,16 @@ def _range_preconditioner(A: PPEMatrix, M):
     return lambda r: without_constants(A, M(without_constants(A, r)))
 
 
+def attainable_tol(tol, dtype):
+    """``tol`` raised to 8 eps of ``dtype`` (9.5e-7 in float32, 1.8e-15 in float64): below that
+    CG's updated residual stops tracking the true one, and run on toward an unreachable tolerance
+    its recurrence breaks down (measured on a 180-particle channel in float32 at tol 1e-12 with
+    1000 iterations, plain jax CG: true residual 2.2 to 12 or NaN; :func:`solve_pressure`, with
+    this floor and the range projection: 3.8e-7 to 7.0e-7 after 19-20 iterations;
+    tests/test_ppe.py)."""
+    return max(float(tol), 8.0 * float(jnp.finfo(dtype).eps))
+
+
 def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=None,
                    refine: int = 0):
     """Solve A p = b with CG from ``p0``; returns (p, relative residual).
@@ -241,7 +251,8 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     corrections carry no derivative: the solve is differentiated implicitly as an exact solve
     through the first CG alone.
     The right-hand side and the preconditioner are kept to the range of A
-    (:func:`without_constants`; the constant is the null space of the coupled rows). The pressure
+    (:func:`without_constants`; the constant is the null space of the coupled rows), and ``tol``
+    is raised to :func:`attainable_tol` of the working precision. The pressure
     is returned with zero mean over the active particles (the level is arbitrary).
     """
     active = A.active
@@ -253,6 +264,7 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
         M = jacobi_preconditioner(A)
     M = _range_preconditioner(jax.lax.stop_gradient(A), M)
     b = without_constants(jax.lax.stop_gradient(A), b)
+    tol = attainable_tol(tol, b.dtype)
     p0 = jnp.where(active, p0, 0.0)
     p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter, M=M)
     bnorm = jnp.linalg.norm(jax.lax.stop_gradient(b))
@@ -286,6 +298,7 @@ def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, 
         M = jacobi_preconditioner(A)
     M = _range_preconditioner(A, M)
     b = without_constants(A, b)
+    tol = attainable_tol(tol, b.dtype)
 
     def matvec(x):
         return ppe_matvec(A, x)

@@ -194,6 +194,40 @@ def test_float32_product_keeps_its_accuracy_at_a_high_pressure_level(channel):
     assert np.linalg.norm(err_diag) > 1e3 * np.linalg.norm(err), (err_diag.max(), err.max())
 
 
+def test_float32_solve_at_an_unreachable_tolerance_stays_finite(channel):
+    """A float32 solve asked for tol 1e-12 (below float32's eps), 1000 iterations: solve_pressure
+    raises the tolerance to attainable_tol (8 eps) and keeps CG to the range of A, so it returns
+    a pressure whose true residual (float64-evaluated) is at float32's level (measured with the
+    right-hand sides of seeds 1-5: 3.8e-7 to 7.0e-7 after 19-20 iterations; bound 1e-5). Plain
+    jax CG on the same system, tolerance and preconditioner runs on past that level and breaks
+    down (measured: relative residual 2.2 to 12 or NaN, the iterate's mean drifting to 4e7-4e8;
+    bound: above 0.1 or not finite)."""
+    from jax.scipy.sparse.linalg import cg
+
+    A = jax.tree_util.tree_map(
+        lambda v: v.astype(jnp.float32) if v.dtype == jnp.float64 else v, _matrix(channel))
+    free = ~np.asarray(A.unit)
+    w, nbr = np.asarray(A.w, np.float64), np.asarray(A.nbr)
+
+    def true_residual(p, b):
+        p = np.asarray(p, np.float64)
+        ap = np.where(free, np.sum(w * (p[:, None] - p[nbr]), axis=1), p)
+        return np.linalg.norm(np.asarray(b, np.float64) - ap) / np.linalg.norm(b)
+
+    rng = np.random.default_rng(1)
+    b = rng.standard_normal(channel.case.n)
+    b[~free] = 0.0
+    b[free] -= b[free].mean()
+    b = jnp.asarray(b, jnp.float32)
+    x0 = jnp.zeros_like(b)
+    p, _ = ppe.solve_pressure(A, b, x0, 1e-12, 1000)
+    assert np.all(np.isfinite(np.asarray(p))) and true_residual(p, b) < 1e-5
+    raw, _ = cg(lambda x: ppe.ppe_matvec(A, x), b, x0=x0, tol=1e-12, atol=0.0, maxiter=1000,
+                M=ppe.jacobi_preconditioner(A))
+    bad = true_residual(raw, b)
+    assert not np.isfinite(bad) or bad > 0.1, bad
+
+
 def test_row_layout_overflow_is_flagged(channel):
     """Rows wider than the ELL width are reported (overflow), never silently truncated."""
     counts = np.bincount(np.asarray(channel.pairs.i)[
