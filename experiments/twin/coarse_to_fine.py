@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from run import write_results_md  # noqa: E402
+from run import c2f_suffix, write_results_md  # noqa: E402
 
 from jsph.calibrate import (  # noqa: E402
     check_flags,
@@ -68,10 +68,6 @@ SDD = os.path.join(ROOT, "experiments", "sdd", "results")
 def tags(v):
     """(fine data, uncalibrated coarse model) run tags at V = v: d/dp 11 and 6, Numerics()."""
     return f"res11_whm_V{v:g}_midpoint", f"res6_whm_V{v:g}_midpoint"
-
-
-def suffix(v):
-    return "" if v == 100 else f"_V{v:g}"
 
 
 def load_history(tag):
@@ -184,10 +180,10 @@ def write(case, a, fits, t_f, y_f, u_f, t_c, y_c, u_c, n_total, wall_forward):
             "wall_seconds_forward": wall_forward, "precision": "float64",
             "device": "cpu (2 cores), shared with one other job", "git": git_info(ROOT)}
     os.makedirs(RES, exist_ok=True)
-    with open(os.path.join(RES, f"coarse_to_fine_sdd_res6_from_res11{suffix(a.data_v)}.json"),
-              "w") as fh:
+    tag = c2f_suffix(a.data_v)
+    with open(os.path.join(RES, f"coarse_to_fine_sdd_res6_from_res11{tag}.json"), "w") as fh:
         json.dump(info, fh, indent=1)
-    plot(info, t_f, u_f, t_c, u_c, os.path.join(HERE, f"coarse_to_fine{suffix(a.data_v)}.png"))
+    plot(info, t_f, u_f, t_c, u_c, os.path.join(HERE, f"coarse_to_fine{tag}.png"))
     write_results_md()
     print(json.dumps({k: v for k, v in info.items() if k != "fits"}, indent=1), flush=True)
 

@@ -119,20 +119,21 @@ def write_results_md():
                   "depends on V (V of 1 to 10)."]
     lines += ["", "Figures: `twin_<method>.png` (V and loss per optimiser step)"
               + (", `twin_joint*.png`" if joints else "")
-              + "".join(f", `coarse_to_fine{c2f_suffix(json.load(open(path)))}.png`"
-                        for path in c2f) + ".", ""]
+              + "".join(f", `coarse_to_fine{c2f_suffix(json.load(open(p))['data']['V'])}.png`"
+                        for p in c2f) + ".", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
 
 
-def c2f_suffix(r):
-    return "" if r["data"]["V"] == 100 else f"_V{r['data']['V']:g}"
+def c2f_suffix(v):
+    """File-name suffix of experiments/twin/coarse_to_fine.py's outputs for data at V = v."""
+    return "" if v == 100 else f"_V{v:g}"
 
 
 def coarse_to_fine_lines(r):
     """RESULTS.md rows of experiments/twin/coarse_to_fine.py."""
     d, m = r["data"], r["model"]
-    y0, u0 = r.get("uncalibrated_model_y30_uy30") or r["uncalibrated_model_V100_y30_uy30"]
+    y0, u0 = r["uncalibrated_model_y30_uy30"]
     lines = ["", "## Coarse model, fine data: V at d/dp 6 calibrated to our d/dp 11 history "
              f"at V = {d['V']:g}", "",
              f"`python experiments/twin/coarse_to_fine.py --data-v {d['V']:g}`: the settling "
