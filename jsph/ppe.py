@@ -202,29 +202,24 @@ def multigrid_preconditioner(A: PPEMatrix, grid: multigrid.CellGrid, positions):
     return precond
 
 
-def without_constants(A: PPEMatrix):
-    """The projection v -> v less its mean over the coupled rows (~``A.unit``), the unit rows left
-    as they are (the row count taken once, outside CG's loop).
+def without_constants(A: PPEMatrix, v):
+    """v less its mean over the coupled rows (~``A.unit``), the unit rows left as they are.
 
     The coupled rows of eq (24) form a weighted graph Laplacian (a coupled row couples only to
     coupled rows), so the constant on them is an exact null vector of :func:`ppe_matvec`; CG keeps
     to the range when its right-hand side and preconditioner output are free of it (the iterate
     cannot drift along the constant: in float32 a drifting level eats the digits of p_i - p_j)."""
     free = ~A.unit
-    inv_count = 1.0 / jnp.maximum(jnp.sum(free), 1)
-
-    def project(v):
-        return jnp.where(free, v - jnp.sum(jnp.where(free, v, 0.0)) * inv_count, v)
-
-    return project
+    mean = jnp.sum(jnp.where(free, v, 0.0)) / jnp.maximum(jnp.sum(free), 1)
+    return jnp.where(free, v - mean, v)
 
 
-def _range_preconditioner(project, M):
-    """P M P with P = ``project`` (:func:`without_constants`; P alone for M None): symmetric,
-    positive on the range of A."""
+def _range_preconditioner(A: PPEMatrix, M):
+    """P M P with P = :func:`without_constants` (P alone for M None): symmetric, positive on the
+    range of A."""
     if M is None:
-        return project
-    return lambda r: project(M(project(r)))
+        return lambda r: without_constants(A, r)
+    return lambda r: without_constants(A, M(without_constants(A, r)))
 
 
 def attainable_tol(tol, dtype):
@@ -265,16 +260,15 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     def matvec(x):
         return ppe_matvec(A, x)
 
-    A0 = jax.lax.stop_gradient(A)
     if M is None and jacobi:
         M = jacobi_preconditioner(A)
-    project = without_constants(A0)
-    M = _range_preconditioner(project, M)
-    b = project(b)
+    M = _range_preconditioner(jax.lax.stop_gradient(A), M)
+    b = without_constants(jax.lax.stop_gradient(A), b)
     tol = attainable_tol(tol, b.dtype)
     p0 = jnp.where(active, p0, 0.0)
     p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter, M=M)
     bnorm = jnp.linalg.norm(jax.lax.stop_gradient(b))
+    A0 = jax.lax.stop_gradient(A)
 
     def matvec0(x):
         return ppe_matvec(A0, x)
@@ -302,9 +296,8 @@ def count_cg_iterations(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, 
     """
     if M is None and jacobi:
         M = jacobi_preconditioner(A)
-    project = without_constants(A)
-    M = _range_preconditioner(project, M)
-    b = project(b)
+    M = _range_preconditioner(A, M)
+    b = without_constants(A, b)
     tol = attainable_tol(tol, b.dtype)
 
     def matvec(x):
