@@ -4,9 +4,11 @@ Contract: ``ppe_weights`` computes the pair coefficients once per step; ``ppe_ap
 symmetric positive semi-definite operator (a weighted graph Laplacian on the non-wall particles,
 identity on wall rows) in pair form; ``assemble_ppe`` packs the same operator once per step into a
 row-major (ELL) layout, :class:`PPEMatrix`, whose product is a gather and a row sum with no scatter;
-``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` (implicitly differentiated) on it with an
-aggregation-multigrid (:mod:`jsph.multigrid`) or Jacobi preconditioner and a warm start, and
-reports the true residual.
+``solve_pressure`` calls ``jax.scipy.sparse.linalg.cg`` on it with an aggregation-multigrid
+(:mod:`jsph.multigrid`) or Jacobi preconditioner and a warm start, inside
+``lax.custom_linear_solve`` (implicit differentiation: the tangent and cotangent systems are
+solved by the same CG, started from the warm start scaled to their right-hand side), and reports
+the true residual.
 
 Why the row layout: on CPU the pair form's ``segment_sum`` is a scatter-add that XLA runs serially;
 the row layout's gather-and-reduce of the same operator ran 3.0x faster at 60k particles and
@@ -222,6 +224,36 @@ def _range_preconditioner(A: PPEMatrix, M):
     return lambda r: without_constants(A, M(without_constants(A, r)))
 
 
+def _warm_started_cg(A: PPEMatrix, b, p0, tol, maxiter, M):
+    """``solve(matvec, rhs)`` for ``lax.custom_linear_solve``: CG (``jax.scipy.sparse.linalg.cg``,
+    stopping at |r| <= tol |rhs|) on the range part of ``rhs`` (:func:`without_constants`), started
+    from p0 scaled by <rhs, b> / <b, b>.
+
+    For the pressure system itself (rhs = b) the start is p0 exactly (the warm start). The same
+    solve also gives the tangent (forward mode) and cotangent (reverse mode) systems, whose
+    right-hand sides have nothing to do with p0: jax's ``cg(x0=p0)`` starts those from p0 as well,
+    and where such a right-hand side is exactly zero (a parameter that has not yet reached the
+    flow, such as c_r of eq 27 before two bodies meet) CG runs on toward |r| <= 0 from a nonzero
+    start for ``maxiter`` iterations and breaks down (measured: tangents up to 3072 where the
+    exact one is 0 on tests/test_ppe.py's channel; calibrate_repulsion's slope NaN on
+    tests/test_gradients.py's approaching pair from the second step on, where the right-hand side
+    came out exactly zero under one order of the pairs in a row and not another). Scaled, the
+    start is zero for a zero right-hand side, and the tangent solve keeps to the range of A as
+    the pressure solve does."""
+    b0 = jax.lax.stop_gradient(b)
+    p0 = jax.lax.stop_gradient(p0)
+    A0 = jax.lax.stop_gradient(A)
+    bb = jnp.vdot(b0, b0)
+
+    def solve(matvec, rhs):
+        scale = jnp.where(bb > 0, jnp.vdot(rhs, b0) / jnp.where(bb > 0, bb, 1.0), 0.0)
+        x, _ = cg(matvec, without_constants(A0, rhs), x0=scale * p0, tol=tol, atol=0.0,
+                  maxiter=maxiter, M=M)
+        return x
+
+    return solve
+
+
 def attainable_tol(tol, dtype):
     """``tol`` raised to 8 eps of ``dtype`` (9.5e-7 in float32, 1.8e-15 in float64): below that
     CG's updated residual stops tracking the true one, and run on toward an unreachable tolerance
@@ -266,7 +298,8 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     b = without_constants(jax.lax.stop_gradient(A), b)
     tol = attainable_tol(tol, b.dtype)
     p0 = jnp.where(active, p0, 0.0)
-    p, _ = cg(matvec, b, x0=p0, tol=tol, atol=0.0, maxiter=maxiter, M=M)
+    p = jax.lax.custom_linear_solve(matvec, b, _warm_started_cg(A, b, p0, tol, maxiter, M),
+                                    symmetric=True)
     bnorm = jnp.linalg.norm(jax.lax.stop_gradient(b))
     A0 = jax.lax.stop_gradient(A)
 

@@ -291,6 +291,39 @@ def test_cg_warm_start_from_solution(channel):
     assert k == 0 and k0 > 5
 
 
+def test_tangent_and_cotangent_solves_do_not_start_from_the_warm_start(channel):
+    """Derivatives of a warm-started solve: the tangent system's right-hand side has nothing to
+    do with p0, and where it is exactly zero (a parameter that has not reached the flow yet) jax's
+    cg(x0=p0) ran on from p0 toward |r| <= 0 and broke down (before 2026-12-18: this test's
+    zero-tangent case gave tangents up to 3072 after 1000 iterations where the exact one is 0;
+    calibrate_repulsion's slope in tests/test_gradients.py came out NaN under another order of
+    the pairs in a row). Linearity gives the exact tangent: d/dtheta of
+    A^-1 (theta b) is A^-1 b, to the solves' tolerances (kappa 24 x 1e-8, so 1e-6 of |p|)."""
+    A, b, z = _random_system(channel, 6)
+    p_ref, _ = ppe.solve_pressure(A, b, z, 1e-10, 1000)
+    rng = np.random.default_rng(7)
+    warm = 0.9 * p_ref + 0.1 * jnp.abs(p_ref).max() * jnp.asarray(rng.standard_normal(b.shape))
+    warm = jnp.where(channel.active, warm, 0.0)
+    one = jnp.asarray(1.0)
+
+    def scaled(theta):
+        return ppe.solve_pressure(A, theta * b, warm, 1e-8, 1000)[0]
+
+    def untouched(theta):
+        return ppe.solve_pressure(A, b + 0.0 * theta, warm, 1e-8, 1000)[0]
+
+    p, dp = jax.jvp(scaled, (one,), (one,))
+    scale = float(jnp.abs(p_ref).max())
+    assert float(jnp.abs(dp - p_ref).max()) <= 1e-6 * scale
+    _, dz = jax.jvp(untouched, (one,), (one,))
+    assert bool(jnp.all(dz == 0.0)), "a zero tangent right-hand side must give a zero tangent"
+    # reverse mode: d/dtheta sum(c p(theta)) = c . A^-1 b
+    c = jnp.asarray(rng.standard_normal(b.shape))
+    g = float(jax.grad(lambda th: jnp.vdot(c, scaled(th)))(one))
+    assert abs(g - float(jnp.vdot(c, p_ref))) <= 1e-6 * float(jnp.sum(jnp.abs(c))) * scale
+    assert float(jax.grad(lambda th: jnp.vdot(c, untouched(th)))(one)) == 0.0
+
+
 def test_refinement_continues_an_unconverged_solve_and_costs_nothing_after_a_converged_one(
         channel):
     """solve_pressure(refine=k): CG on the true residual after the first CG (Numerics.cg_refine,
