@@ -883,7 +883,11 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     def rebuild(like, reference_position, error):
         """The neighbour list that jax-md built at ``reference_position``: a forced rebuild there
         with the static sizes of ``like`` (its arrays are not read), so the index array need not be
-        stored to be recovered. The build is deterministic, so idx comes back identical."""
+        stored to be recovered. The build is deterministic: a list rebuilt inside the run comes
+        back identical; the host allocation's list (built with jax-md's own cell list, before
+        the shared one replaces it) comes back with the same pairs in another order within some
+        rows (measured on tests/test_gradients.py's approaching pair: 4149 of 94231 entries), so
+        until a run's first rebuild the replay agrees with the forward pass to rounding only."""
         blank = dataclasses.replace(like, idx=jnp.zeros(like.idx.shape, like.idx.dtype),
                                     reference_position=reference_position, error=error)
         return always_fns.update(reference_position, blank)
@@ -945,7 +949,8 @@ def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
     ``light_carry`` (default): a stored carry keeps the neighbour list without its index array
     (2 x capacity integers, most of a carry's bytes), only the positions it was built at and its
     error code; the replay rebuilds the list there (``stepper.rebuild``: same positions, same
-    build, same idx), at the cost of one neighbour build per replayed step and segment.
+    pairs; the same order within rows except for the host allocation's list, see there), at the
+    cost of one neighbour build per replayed step and segment.
     ``light_carry="segments"`` does this for the segment carries only (fewer rebuilds, the step
     carries of the segment being replayed stored in full); ``False`` stores full carries.
     Measured (benchmarks/bench_grad.py, 828 particles, 1000 steps) in the benchmarks README.
