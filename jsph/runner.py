@@ -133,6 +133,69 @@ def solver_limit_message(diag, ran, numerics: Numerics, where: str) -> str:
     return "; ".join(parts)
 
 
+def diverged_message(diag, ran, first_step: int) -> str:
+    """'run diverged at step k, t = ...: what happened' for the first of the steps selected by
+    ``ran`` (host arrays of a chunk's diagnostics, its first step numbered ``first_step`` + 1)
+    that left non-finite positions or velocities or lost particles from the domain; '' when
+    none did."""
+    bad = (~np.asarray(diag.finite) | (np.asarray(diag.n_escaped) > 0)) & np.asarray(ran)
+    if not np.any(bad):
+        return ""
+    k = int(np.argmax(bad))
+    what = []
+    if not diag.finite[k]:
+        what.append("non-finite positions or velocities")
+    if diag.n_escaped[k]:
+        what.append(f"{int(diag.n_escaped[k])} particles left the domain")
+    return (f"run diverged at step {first_step + k + 1}, t = {float(diag.t[k]):.6g}: "
+            f"{' and '.join(what)}")
+
+
+def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
+                  chunk_steps: int = 10, max_reallocations: int = 4):
+    """Advance ``state`` to ``t_end`` in memory, yielding ``(state, nbrs, diag)`` after each
+    chunk of ``chunk_steps`` steps: for scripts that record their own series from the
+    diagnostics (:func:`run_case` is the driver with output files, checkpoints and resume).
+
+    The chunk is :func:`make_advance`'s (the case's arrays as arguments; steps past ``t_end``
+    frozen and left out of the yielded ``diag``, whose fields are host arrays over the steps that
+    ran). As in :func:`run_case`: a chunk whose neighbour list overflowed is redone with a grown
+    list (at most ``max_reallocations`` times in a row, then :class:`SimulationError`); a step
+    that diverged raises :class:`SimulationError` naming it and the time of the last good state;
+    a solve that ended above 100 times its tolerance is logged as a warning, or raises with
+    ``numerics.cg_fail``.
+    """
+    if int(chunk_steps) < 1:
+        raise ValueError(f"chunk_steps = {chunk_steps!r} must be a positive number of steps")
+    numerics = stepper.numerics
+    advance = make_advance(stepper, int(chunk_steps))
+    grown = 0
+    while float(state.t) < t_end:
+        (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, stepper.arrays)
+        diag = jax.device_get(diag)
+        if np.any(diag.overflow):
+            if grown >= max_reallocations:
+                raise SimulationError(f"the neighbour list still overflows after {grown} "
+                                      f"reallocations at t = {float(state.t):.6g}")
+            log.warning("neighbour list overflow at t = %.6g (capacity %d): reallocating and "
+                        "redoing the chunk", float(state.t), int(nbrs.idx.shape[1]))
+            nbrs = grown_neighbor_list(stepper, nbrs, state)
+            grown += 1
+            continue
+        grown = 0
+        ran = np.asarray(diag.dt) > 0
+        what = diverged_message(diag, ran, int(state.step))
+        if what:
+            raise SimulationError(f"{what}; the last good state is at t = {float(state.t):.6g}")
+        msg = solver_limit_message(diag, ran, numerics, f"near t = {float(state.t):.6g}")
+        if msg:
+            if numerics.cg_fail:
+                raise SimulationError(msg + "; stopping because cg_fail is set")
+            log.warning("%s", msg)
+        state, nbrs = new_state, new_nbrs
+        yield state, nbrs, jax.tree_util.tree_map(lambda x, keep=ran: np.asarray(x)[keep], diag)
+
+
 def grown_neighbor_list(stepper, nbrs, state):
     """After an overflow of ``nbrs``: a list allocated at ``state`` (None: the case's start), with
     at least 30 % more slots per particle than ``nbrs`` when a plain allocation is no larger."""
@@ -267,19 +330,11 @@ def run_case(
                 log.warning("new neighbour capacity %d", int(nbrs.idx.shape[1]))
                 continue
             ran = diag.dt > 0
-            bad = ~diag.finite | (diag.n_escaped > 0)
-            if np.any(bad & ran):
-                k = int(np.argmax(bad & ran))
-                what = []
-                if not diag.finite[k]:
-                    what.append("non-finite positions or velocities")
-                if diag.n_escaped[k]:
-                    what.append(f"{int(diag.n_escaped[k])} particles left the domain")
+            what = diverged_message(diag, ran, int(state.step))
+            if what:
                 raise SimulationError(
-                    f"run diverged at step {int(state.step) + k + 1}, t = {float(diag.t[k]):.6g}: "
-                    f"{' and '.join(what)}; the last good checkpoint is {ckpt} (t = "
-                    f"{ckpt_t:.6g}); the output holds the frames up to t = {float(state.t):.6g}"
-                )
+                    f"{what}; the last good checkpoint is {ckpt} (t = {ckpt_t:.6g}); the output "
+                    f"holds the frames up to t = {float(state.t):.6g}")
             msg = solver_limit_message(diag, ran, numerics, f"near t = {float(state.t):.6g}")
             if msg:
                 if numerics.cg_fail:

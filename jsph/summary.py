@@ -26,6 +26,8 @@ import json
 import math
 import os
 
+import numpy as np
+
 OWN_LABELS = ("fitted", "self-convergence", "ours, no reference")
 
 
@@ -179,3 +181,13 @@ def richardson(spacings, values):
     p = 0.5 * (lo + hi)
     f0 = f[2] - d23 * h[2] ** p / (h[1] ** p - h[2] ** p)
     return {"order": p, "extrapolated": f0}
+
+
+def change_over_last(t, w, fraction: float = 0.2):
+    """|w(t_end) - w((1 - fraction) t_end)| of a time series (w interpolated linearly in t): how
+    much a quantity still moved over the last ``fraction`` of a run (a settling check, reported
+    as our own value, not an error)."""
+    t, w = np.asarray(t, dtype=float), np.asarray(w, dtype=float)
+    if not 0.0 < fraction < 1.0:
+        raise ValueError(f"fraction = {fraction!r} must lie in (0, 1)")
+    return float(abs(w[-1] - np.interp((1.0 - fraction) * t[-1], t, w)))

@@ -19,7 +19,8 @@ from jsph import io
 from jsph.cases.channels import poiseuille
 from jsph.config import Numerics
 from jsph.phases import FLUID
-from jsph.runner import SimulationError, run_case
+from jsph.runner import SimulationError, advance_until, run_case
+from jsph.step import make_stepper
 
 
 def _cli(args, log=None):
@@ -104,6 +105,38 @@ def test_divergence_stops_and_keeps_output(tmp_path):
     np.testing.assert_array_equal(after, before)  # nothing garbage appended, nothing lost
     ck = io.load_checkpoint(tmp_path / "checkpoint.npz")
     assert np.all(np.isfinite(ck["state/u"]))
+
+
+def test_advance_until_matches_run_case_recovers_overflow_and_stops_on_divergence(tmp_path,
+                                                                                 caplog):
+    """advance_until (the in-memory loop of the experiment scripts): from a truncated neighbour
+    list it logs the overflow, regrows the list and redoes the chunk; its steps stop at t_end
+    (frozen steps are not yielded) and its end state is run_case's last frame (same chunks of
+    make_advance, same list after the rebuild: equal to rounding, 1e-12); NaN in the body force
+    raises SimulationError naming the step."""
+    case = poiseuille(resolution=10, t_end=0.02)
+    run_case(case, Numerics(), tmp_path, steps_per_chunk=3, quiet=True)
+    st = make_stepper(case, Numerics())
+    s = st.init(case.params)
+    nbrs = st.allocate(s)
+    half = nbrs.idx.shape[1] // 2
+    nbrs = dataclasses.replace(nbrs, idx=nbrs.idx[:, :half], max_occupancy=half,
+                               reference_position=nbrs.reference_position + 1e3)
+    ts = []
+    with caplog.at_level("WARNING", logger="jsph"):
+        for s, nb, d in advance_until(st, s, nbrs, case.params, 0.02, chunk_steps=3):
+            ts += d.t.tolist()
+            assert np.all(d.dt > 0)
+    assert "neighbour list overflow" in caplog.text
+    assert nb.idx.shape[1] > half
+    assert len(ts) == int(s.step) and np.all(np.diff(ts) > 0)
+    assert ts[-1] >= 0.02 > ts[-2]  # the last step is the first to reach t_end
+    with h5py.File(tmp_path / "output.h5", "r") as f:
+        np.testing.assert_allclose(np.asarray(s.r), f["frames/position"][-1], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ts, f["series/t"][()], rtol=0, atol=1e-12)
+    bad = case.params.__class__.make(re=1.0, body_force=(float("nan"), 0.0))
+    with pytest.raises(SimulationError, match="diverged at step 1, "):
+        list(advance_until(st, st.init(bad), st.allocate(), bad, 0.02, chunk_steps=3))
 
 
 def test_cli_run_that_diverges_exits_3_and_keeps_its_frames(tmp_path):

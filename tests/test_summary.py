@@ -4,6 +4,7 @@ import glob
 import json
 import os
 
+import numpy as np
 import pytest
 
 from jsph import summary
@@ -77,3 +78,13 @@ def test_richardson_recovers_order_and_limit_and_refuses_non_monotone_data():
     assert summary.richardson(h, [-0.3621, -0.3574, -0.3599]) is None
     with pytest.raises(ValueError):
         summary.richardson([1 / 8, 1 / 6, 1 / 11], [1.0, 2.0, 3.0])
+
+
+def test_change_over_last_reads_the_interpolated_series():
+    """w = t^2 on an uneven grid to t = 2: the change over the last 20 % is 4 - 1.6^2 = 1.44 up to
+    the linear interpolation between samples (grid 0.01 near 1.6: error below 1e-4); a fraction
+    outside (0, 1) is refused."""
+    t = np.concatenate([np.linspace(0.0, 1.0, 7), np.linspace(1.01, 2.0, 100)])
+    assert abs(summary.change_over_last(t, t**2) - 1.44) <= 1e-4
+    with pytest.raises(ValueError, match="fraction"):
+        summary.change_over_last(t, t, fraction=1.0)

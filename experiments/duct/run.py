@@ -39,7 +39,8 @@ from jsph.cases.three_d import duct  # noqa: E402
 from jsph.config import Numerics  # noqa: E402
 from jsph.phases import FLUID  # noqa: E402
 from jsph.provenance import git_info, machine_info  # noqa: E402
-from jsph.step import make_rollout, make_stepper  # noqa: E402
+from jsph.runner import advance_until  # noqa: E402
+from jsph.step import make_stepper  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -49,17 +50,12 @@ SOURCE = "double sine series of the duct start-up (jsph.analytic.duct_startup)"
 def run_one(res, length, t_end):
     case = duct(resolution=res, length=length, t_end=t_end)
     st = make_stepper(case, Numerics())
-    state = st.init(case.params)
-    nbrs = st.allocate(state)
-    roll = jax.jit(make_rollout(st, 10, checkpoint=False))
+    state = state0 = st.init(case.params)
+    nbrs0 = st.allocate(state0)
     t0 = time.perf_counter()
     steps = 0
-    while float(state.t) < t_end:
-        (state, nbrs), d = roll(state, nbrs, case.params)
-        if bool(np.any(d.overflow)) or not bool(np.all(d.finite)):
-            raise RuntimeError(f"resolution {res}: overflow or non-finite state at t = "
-                               f"{float(state.t):.4g}")
-        steps += 10
+    for state, _nbrs, d in advance_until(st, state0, nbrs0, case.params, t_end, chunk_steps=10):
+        steps += len(d.t)
         print(f"  n {res}: t = {float(state.t):.4f} ({time.perf_counter() - t0:.0f} s)",
               flush=True)
     wall = time.perf_counter() - t0
@@ -151,6 +147,9 @@ def write_outputs(rows, args, info):
               "extruded along z reproduces the 2-D channel's error at equal resolution "
               "(tests/test_three_d.py: L2 2.44 % in both at 10 across).", "",
               "Figure: `convergence.png`.", ""]
+    lines += ["The committed runs (made before 2026-12-18) advanced in whole chunks of 10 "
+              "steps, so they end up to a chunk past t_end (the t column); the script now stops "
+              "at the first step that reaches t_end (`jsph.runner.advance_until`).", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
 

@@ -45,7 +45,8 @@ from jsph.cases.three_d import spheroid_shear  # noqa: E402
 from jsph.config import Numerics  # noqa: E402
 from jsph.geometry import quaternion_matrix  # noqa: E402
 from jsph.provenance import git_info, machine_info  # noqa: E402
-from jsph.step import make_rollout, make_stepper  # noqa: E402
+from jsph.runner import advance_until  # noqa: E402
+from jsph.step import make_stepper  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -64,18 +65,14 @@ def run_angle(deg, a):
     case = spheroid_shear(resolution=a.resolution, re=a.re, aspect=ASPECT,
                           angle=np.radians(deg), t_end=a.t_end)
     st = make_stepper(case, Numerics())
-    s = st.init(case.params)
-    nbrs = st.allocate(s)
-    roll = jax.jit(make_rollout(st, 10, checkpoint=False))
+    s = s0 = st.init(case.params)
+    nbrs0 = st.allocate(s0)
     t, om = [0.0], [np.asarray(s.body_omega)[0].tolist()]
     quat = [np.asarray(s.body_theta)[0].tolist()]
     t0 = time.perf_counter()
-    while float(s.t) < a.t_end:
-        (s, nbrs), d = roll(s, nbrs, case.params)
-        if bool(np.any(d.overflow)) or not bool(np.all(d.finite)):
-            raise RuntimeError(f"overflow or non-finite state near t = {float(s.t):.4g}")
-        t += np.asarray(d.t).tolist()
-        om += np.asarray(d.body_omega)[:, 0].tolist()
+    for s, _nbrs, d in advance_until(st, s0, nbrs0, case.params, a.t_end, chunk_steps=10):
+        t += d.t.tolist()
+        om += d.body_omega[:, 0].tolist()
         quat.append(np.asarray(s.body_theta)[0].tolist())
         print(f"angle {deg}: t = {float(s.t):.4f}, omega = {om[-1]}, "
               f"{time.perf_counter() - t0:.0f} s", flush=True)
@@ -112,12 +109,6 @@ def main(argv=None):
     write(sorted(rows, key=lambda r: r["angle_deg"]))
 
 
-def settle_change(t, w):
-    """|change| of w over the last 20 % of the run's time."""
-    t, w = np.asarray(t), np.asarray(w)
-    return float(abs(w[-1] - np.interp(0.8 * t[-1], t, w)))
-
-
 def write(rows):
     """summary.json, jeffery.png and RESULTS.md from the per-angle results."""
     metrics, table = [], []
@@ -130,7 +121,7 @@ def write(rows):
         ref = jeffery_rate(np.radians(r["axis_angle_end_deg"]), r["aspect"])
         ref0 = jeffery_rate(np.radians(r["angle_deg"]), r["aspect"])
         om = np.asarray(r["series"]["omega"])
-        change = settle_change(r["series"]["t"], om[:, 2])
+        change = summary.change_over_last(r["series"]["t"], om[:, 2])
         base = {"resolution": {"b_over_dp": r["b_over_dp"]}, "n_particles": r["n_particles"],
                 "re": r["re"], "angle_deg": r["angle_deg"], "aspect": r["aspect"]}
         metrics.append(summary.relative_error(
@@ -207,6 +198,9 @@ def write(rows):
               "value.", "",
               "Figure: `jeffery.png` (left: spin-up at each angle, dotted Jeffery; right: "
               "Jeffery's rate over the orbit and ours at the end of each run).", ""]
+    lines += ["The committed runs (made before 2026-12-18) advanced in whole chunks of 10 "
+              "steps, so they end up to a chunk past t_end (the t column); the script now stops "
+              "at the first step that reaches t_end (`jsph.runner.advance_until`).", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
     print("\n".join(lines))

@@ -35,7 +35,8 @@ from jsph import summary  # noqa: E402
 from jsph.cases.three_d import sphere_shear  # noqa: E402
 from jsph.config import Numerics  # noqa: E402
 from jsph.provenance import git_info, machine_info  # noqa: E402
-from jsph.step import make_rollout, make_stepper  # noqa: E402
+from jsph.runner import advance_until  # noqa: E402
+from jsph.step import make_stepper  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -52,18 +53,14 @@ def main(argv=None):
         return write(json.load(open(os.path.join(HERE, "results.json"))))
     case = sphere_shear(resolution=a.resolution, re=a.re, t_end=a.t_end)
     st = make_stepper(case, Numerics())
-    s = st.init(case.params)
-    nbrs = st.allocate(s)
-    roll = jax.jit(make_rollout(st, 20, checkpoint=False))
+    s = s0 = st.init(case.params)
+    nbrs0 = st.allocate(s0)
     t, om, pos = [0.0], [np.asarray(s.body_omega)[0].tolist()], [np.asarray(s.body_x)[0].tolist()]
     t0 = time.perf_counter()
-    while float(s.t) < a.t_end:
-        (s, nbrs), d = roll(s, nbrs, case.params)
-        if bool(np.any(d.overflow)) or not bool(np.all(d.finite)):
-            raise RuntimeError(f"overflow or non-finite state near t = {float(s.t):.4g}")
-        t += np.asarray(d.t).tolist()
-        om += np.asarray(d.body_omega)[:, 0].tolist()
-        pos += np.asarray(d.body_x)[:, 0].tolist()
+    for s, _nbrs, d in advance_until(st, s0, nbrs0, case.params, a.t_end, chunk_steps=20):
+        t += d.t.tolist()
+        om += d.body_omega[:, 0].tolist()
+        pos += d.body_x[:, 0].tolist()
         print(f"t = {float(s.t):.4f}, omega = {om[-1]}, {time.perf_counter() - t0:.0f} s",
               flush=True)
     wall = time.perf_counter() - t0
@@ -83,18 +80,12 @@ def main(argv=None):
     write(res)
 
 
-def settle_change(t, w):
-    """|change| of -omega_z / G over the last 20 % of the run's time."""
-    t, w = np.asarray(t), np.asarray(w)
-    return float(abs(w[-1] - np.interp(0.8 * t[-1], t, w)))
-
-
 def write(res):
     """summary.json, omega.png and RESULTS.md from a results dict (``--collect`` rereads it)."""
     t = res["series"]["t"]
     om = np.asarray(res["series"]["omega"])
     ratio = res["omega_over_G"]
-    change = settle_change(t, -om[:, 2])
+    change = summary.change_over_last(t, -om[:, 2])
     base = {"resolution": {"r_over_dp": res["r_over_dp"]}, "n_particles": res["n_particles"],
             "re": res["re"]}
     metrics = [summary.relative_error(
@@ -131,6 +122,9 @@ def write(res):
              f"{res['seconds_per_step']:.2f} |", "",
              "The 2-D counterpart (a disc, r/dp 4, H/r 6, Rep 0.1, t = 0.25, tests/test_rigid.py) "
              "gives omega/G = 0.47. Figure: `omega.png`.", ""]
+    lines += ["The committed runs (made before 2026-12-18) advanced in whole chunks of 20 "
+              "steps, so they end up to a chunk past t_end (the t column); the script now stops "
+              "at the first step that reaches t_end (`jsph.runner.advance_until`).", ""]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
     print(json.dumps({k: v for k, v in res.items() if k != "series"}, indent=1))
