@@ -123,11 +123,19 @@ class Numerics:
     0.011) while that force acted on every particle; the walled components of the body force now
     act like gravity in the reduced pressure (jsph.step.split_body_force), and the rest state is
     exact (0 to roundoff with both wall conditions; tests/test_core_schemes.py).
-    Known limit: a body pressed against a wall squeezes the fluid row between them into the
+    Limit of both: a body pressed against a wall squeezes the fluid row between them into the
     wall. A disc of D 2.5 (8 dp per diameter) released 2 dp above the bottom, body-wall contact
     c_w = 100, 40 steps: surface at 0.38 dp, 3 fluid particles more than 0.5 dp inside the wall
     with 'extrapolated' (c_w 1000: 0.94 dp, 1 particle), 0.50 dp and none with 'zero_gradient'
-    (tests/test_rigid.py); the runner stops such a run (particles left the domain, exit 3).
+    (tests/test_rigid.py), without ``wall_reflection``; with it (the default) none leave and
+    the disc rests on the wall (the same disc to t = 10: gap 0.30-0.54 dp, about 9 reflections
+    per step).
+    wall_reflection: True (default, beyond the paper; False in the paper's scheme): a fluid
+    particle that a step carries across a box wall's surface, but not more than 0.5 dp into it,
+    is put back at its mirror image with its velocity into the wall removed
+    (:func:`jsph.step.reflect_at_walls`; counted in ``Diagnostics.n_reflected``, and the runner
+    warns). Deeper crossings still stop the run (particles left the domain). It closes the known
+    limit below, where no wall pressure holds the single fluid row between a body and a wall.
     body_inertia: 'particles' (default, the paper) gives a body the mass and moment of inertia of
     its particles (sum of 1/psi and of |r|^2/psi, eq 12), which differ from the shape's at a
     finite resolution (measured for the SDD disc: volume +4.8 %, +0.8 %, -2.6 %, -0.1 % and
@@ -181,6 +189,7 @@ class Numerics:
     shift_cap: float = 0.05
     wall_pressure: str = "extrapolated"
     body_inertia: str = "particles"
+    wall_reflection: bool = True
     skin: float = 0.6
     capacity_multiplier: float = 1.3
     row_slack: float = 1.1
@@ -217,6 +226,8 @@ class Numerics:
         check_choice("visc_precond", self.visc_precond, ("none", "jacobi"))
         check_choice("wall_pressure", self.wall_pressure, ("zero_gradient", "extrapolated"))
         check_choice("body_inertia", self.body_inertia, ("particles", "exact"))
+        if not isinstance(self.wall_reflection, bool):
+            raise ValueError(f"wall_reflection must be True or False, got {self.wall_reflection!r}")
         check_choice("time_scheme", self.time_scheme, ("paper", "midpoint"))
         check_range("shift_cap", self.shift_cap, 0.0, 1.0)
         check_range("projection_passes", self.projection_passes, 1, 10)
@@ -230,15 +241,16 @@ class Numerics:
         check_range("row_slack", self.row_slack, 0.5, 2.0)
 
 
-PAPER_SCHEME = {"time_scheme": "paper", "wall_pressure": "zero_gradient"}
+PAPER_SCHEME = {"time_scheme": "paper", "wall_pressure": "zero_gradient",
+                "wall_reflection": False}
 
 
 SCHEMES = ("midpoint", "paper")
 
 
 def paper_numerics(**overrides) -> Numerics:
-    """The paper's scheme: first-order projection (eqs 19-26) and zero-gradient walls, with the
-    other defaults of :class:`Numerics` (``overrides`` replace any field)."""
+    """The paper's scheme: first-order projection (eqs 19-26) and zero-gradient walls, no wall
+    reflection, with the other defaults of :class:`Numerics` (``overrides`` replace any field)."""
     return Numerics(**{**PAPER_SCHEME, **overrides})
 
 

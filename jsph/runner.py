@@ -151,6 +151,19 @@ def diverged_message(diag, ran, first_step: int) -> str:
             f"{' and '.join(what)}")
 
 
+def reflection_message(diag, ran) -> str:
+    """A warning text when steps selected by ``ran`` put fluid particles back from inside a wall
+    (``Numerics.wall_reflection``, :func:`jsph.step.reflect_at_walls`); '' when none did."""
+    n = np.asarray(diag.n_reflected)[np.asarray(ran)]
+    if not np.any(n > 0):
+        return ""
+    t = np.asarray(diag.t)[np.asarray(ran)][n > 0]
+    return (f"{int(n.sum())} fluid particle crossings of a wall surface reflected back in "
+            f"{int(np.sum(n > 0))} steps between t = {float(t.min()):.6g} and {float(t.max()):.6g} "
+            "(a body pressed onto a wall squeezes its fluid row into the wall; "
+            "Numerics.wall_reflection)")
+
+
 def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
                   chunk_steps: int = 10, max_reallocations: int = 4):
     """Advance ``state`` to ``t_end`` in memory, yielding ``(state, nbrs, diag)`` after each
@@ -192,6 +205,9 @@ def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
             if numerics.cg_fail:
                 raise SimulationError(msg + "; stopping because cg_fail is set")
             log.warning("%s", msg)
+        msg = reflection_message(diag, ran)
+        if msg:
+            log.warning("%s", msg)
         state, nbrs = new_state, new_nbrs
         yield state, nbrs, jax.tree_util.tree_map(lambda x, keep=ran: np.asarray(x)[keep], diag)
 
@@ -213,7 +229,8 @@ def frozen_diagnostics(state: State) -> Diagnostics:
         t=state.t, dt=z, cg_residual=z, cg_iterations=jnp.zeros((), jnp.int32), visc_residual=z,
         div_max=z, u_max=z,
         overflow=jnp.asarray(False),
-        n_escaped=jnp.zeros((), jnp.int32), finite=jnp.asarray(True), body_x=state.body_x,
+        n_escaped=jnp.zeros((), jnp.int32), n_reflected=jnp.zeros((), jnp.int32),
+        finite=jnp.asarray(True), body_x=state.body_x,
         body_u=state.body_u, body_theta=state.body_theta, body_omega=state.body_omega,
     )
 
@@ -340,6 +357,9 @@ def run_case(
                 if numerics.cg_fail:
                     raise SimulationError(msg + "; stopping because cg_fail is set; the last good "
                                           f"checkpoint is {ckpt} (t = {ckpt_t:.6g})")
+                log.warning("%s", msg)
+            msg = reflection_message(diag, ran)
+            if msg:
                 log.warning("%s", msg)
             state, nbrs = new_state, new_nbrs
             chunk += 1

@@ -132,6 +132,7 @@ class Diagnostics(eqx.Module):
     u_max: jax.Array
     overflow: jax.Array
     n_escaped: jax.Array
+    n_reflected: jax.Array
     finite: jax.Array
     body_x: jax.Array
     body_u: jax.Array
@@ -627,11 +628,35 @@ def initial_state(ctx: StepContext, params: Params, nbrs, body_shift) -> State:
     )
 
 
+def reflect_at_walls(ctx: StepContext, r, u):
+    """Fluid particles that crossed a box wall's surface (0 or L_k on a walled axis k) by at most
+    0.5 dp, put back at their mirror image, with the velocity component into that wall removed
+    (box walls move tangentially only, so it is the normal velocity relative to the wall). Beyond
+    the paper (``Numerics.wall_reflection``): the wall pressure of eq (24) keeps fluid out of the
+    walls in flows (the Re 1000 cavity: no fluid closer than 0.10 dp to a wall surface), but no
+    wall pressure holds a single fluid row squeezed between a body and a wall at contact (SDD to
+    the bottom at d/dp 6, c_w 100: one fluid particle under the disc crept from 0.09 to 0.48 dp
+    inside the bottom wall over 0.7 time units and then left the domain). A particle more than
+    0.5 dp inside is left where it is, for the escape check. Returns (r, u, number reflected)."""
+    walled = jnp.asarray(~np.asarray(ctx.periodic))
+    length = jnp.asarray(ctx.box, r.dtype)
+    fluid = ctx.is_fluid[:, None] & walled
+    depth = 0.5 * ctx.dp
+    below = fluid & (r < 0.0) & (r >= -depth)
+    above = fluid & (r > length) & (r <= length + depth)
+    r = jnp.where(below, -r, jnp.where(above, 2.0 * length - r, r))
+    u = jnp.where(below, jnp.maximum(u, 0.0), jnp.where(above, jnp.minimum(u, 0.0), u))
+    return r, u, jnp.sum(jnp.any(below | above, axis=-1)).astype(jnp.int32)
+
+
 def finish_step(ctx: StepContext, state, r_new, u_new, p, rho, mu, dt, bodies, res, cg_its,
                 visc_res, div_max, u_max, overflow, a_contact):
     """The new :class:`State` and the step's :class:`Diagnostics` (escape and finiteness
     checks); ``bodies`` = (body_x, body_u, body_theta, body_omega) at n + 1."""
     bx_new, bu_new, theta_new, bo_new = bodies
+    n_reflected = jnp.zeros((), jnp.int32)
+    if ctx.numerics.wall_reflection:
+        r_new, u_new, n_reflected = reflect_at_walls(ctx, r_new, u_new)
     new = State(
         r=r_new, u=u_new, p=p, rho=rho, mu=mu, t=state.t + dt, step=state.step + 1,
         body_x=bx_new, body_u=bu_new, body_theta=theta_new, body_omega=bo_new,
@@ -646,7 +671,8 @@ def finish_step(ctx: StepContext, state, r_new, u_new, p, rho, mu, dt, bodies, r
         t=new.t, dt=dt, cg_residual=res, cg_iterations=jnp.asarray(cg_its, jnp.int32),
         visc_residual=visc_res, div_max=div_max, u_max=u_max,
         overflow=overflow.astype(bool),
-        n_escaped=jnp.sum(out).astype(jnp.int32), finite=finite, body_x=bx_new, body_u=bu_new,
+        n_escaped=jnp.sum(out).astype(jnp.int32), n_reflected=n_reflected, finite=finite,
+        body_x=bx_new, body_u=bu_new,
         body_theta=theta_new, body_omega=bo_new,
     )
     return new, diag

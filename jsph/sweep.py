@@ -27,6 +27,7 @@ from jsph.config import Numerics, check_range
 from jsph.runner import (
     SimulationError,
     frozen_diagnostics,
+    reflection_message,
     solver_limit_message,
 )
 from jsph.step import (
@@ -430,6 +431,9 @@ def run_sweep(
                     err.partial = _result(initial, states, chunks, n_batch, wall0, reallocations)
                     raise err
                 log.warning("%s", msg)
+            msg = reflection_message(diag, ran)
+            if msg:
+                log.warning("%s", msg)
             keep = ran.any(axis=0)
             chunks.append(jax.tree_util.tree_map(lambda x, keep=keep: x[:, keep], diag))
             states, nbrs = new_states, new_nbrs
@@ -462,7 +466,8 @@ def _result(initial, states, chunks, n_batch, wall0, reallocations) -> SweepResu
             t=zs, dt=zs, cg_residual=zs, cg_iterations=np.zeros((n_batch, 0), np.int32),
             visc_residual=zs,
             div_max=zs, u_max=zs, overflow=np.zeros((n_batch, 0), bool),
-            n_escaped=np.zeros((n_batch, 0), np.int32), finite=np.zeros((n_batch, 0), bool),
+            n_escaped=np.zeros((n_batch, 0), np.int32),
+            n_reflected=np.zeros((n_batch, 0), np.int32), finite=np.zeros((n_batch, 0), bool),
             body_x=z(initial.body_x), body_u=z(initial.body_u), body_theta=z(initial.body_theta),
             body_omega=z(initial.body_omega))
     return SweepResult(initial=initial, states=jax.device_get(states), diags=diags,

@@ -12,8 +12,9 @@ from jsph import operators, phases, rigid
 from jsph.cases.box import build_box
 from jsph.config import Numerics
 from jsph.pairs import pair_geometry
-from jsph.phases import SOLID
-from jsph.step import make_rollout, make_stepper
+from jsph.phases import FLUID, SOLID, WALL
+from jsph.step import (case_arrays, make_rollout, make_stepper, reflect_at_walls,
+                        step_context)
 
 WALLS = {s: "wall" for s in ("left", "right", "bottom", "top")}
 
@@ -251,9 +252,9 @@ def test_wall_contact_keeps_a_settling_disc_out_of_the_bottom_and_enters_the_tim
     gamma sqrt(h / (a_buoyancy + 1e4)).
 
     Zero-gradient walls: with the default extrapolated wall pressure the disc comes to 0.38 dp
-    (c_w 100) and the single fluid row under it is squeezed into the wall (3 particles past
-    0.5 dp inside it in 40 steps; c_w 300: 0.66 dp, 2; c_w 1000: 0.94 dp, 1), a known limit
-    (Numerics.wall_pressure) that the runner stops on (particles left the domain)."""
+    (c_w 100) and, without Numerics.wall_reflection, the single fluid row under it is squeezed
+    into the wall (3 particles past 0.5 dp inside it in 40 steps; c_w 300: 0.66 dp, 2; c_w 1000:
+    0.94 dp, 1): the test below."""
     dp = 1 / 8
     case = build_box("wallc", 2.0, 2.0, dp, 39.1, WALLS, gravity=(0.0, -1.0),
                      bodies=({"shape": "disc", "center": (1.0, 0.5 + 2 * dp), "radius": 0.5,
@@ -276,6 +277,49 @@ def test_wall_contact_keeps_a_settling_disc_out_of_the_bottom_and_enters_the_tim
     _, d_stiff = run(100.0, eqx.tree_at(lambda s: s.a_contact, s0, jnp.asarray(1e4)))
     expect = Numerics().gamma * np.sqrt(st.h / ((1 - 1 / 2.5) + 1e4))
     np.testing.assert_allclose(float(d_stiff.dt[0]), expect, rtol=1e-12)
+
+
+def test_reflection_puts_back_the_fluid_row_a_body_squeezes_into_a_wall():
+    """The known limit of the wall pressure (Numerics.wall_reflection): the D 2.5 disc of the test
+    above, released 2 dp above the bottom with c_w = 100 and the default extrapolated walls,
+    squeezes the fluid row under it into the wall: without the reflection 3 fluid particles were
+    more than 0.5 dp inside it by step 28 of 40 (measured), with it none left the domain and
+    every fluid particle ends inside the box (measured: 30 reflections from step 22 on).
+    reflect_at_walls itself: a fluid particle 0.2 dp below the bottom wall's surface and one
+    0.3 dp above the top's are mirrored with their velocity into the wall removed; one 0.7 dp
+    inside (past the escape line) and a solid particle are left alone."""
+    dp = 1 / 8
+    case = build_box("wallr", 2.0, 2.0, dp, 39.1, WALLS, gravity=(0.0, -1.0), wall_repulsion=100.0,
+                     bodies=({"shape": "disc", "center": (1.0, 0.5 + 2 * dp), "radius": 0.5,
+                              "V": 100.0, "D": 2.5},))
+    fluid = case.kind == FLUID
+    for reflect in (True, False):
+        st = make_stepper(case, Numerics(wall_reflection=reflect))
+        s0 = st.init(case.params)
+        (s, _), d = jax.jit(make_rollout(st, 40, checkpoint=False))(s0, st.allocate(s0),
+                                                                     case.params)
+        assert not bool(d.overflow.any()) and bool(d.finite.all())
+        if reflect:
+            assert int(d.n_escaped.max()) == 0 and int(d.n_reflected.sum()) > 0
+            y = np.asarray(s.r)[fluid, 1]
+            assert y.min() >= 0.0 and y.max() <= 2.0
+        else:
+            assert int(d.n_escaped.max()) > 0 and int(d.n_reflected.sum()) == 0
+    ctx = step_context(case, Numerics(), case_arrays(case))
+    idx = np.flatnonzero(fluid)[:3]
+    sol = int(np.flatnonzero(case.kind == SOLID)[0])
+    assert not np.any(case.kind[idx] == WALL)
+    r = np.array(case.positions)
+    u = np.zeros_like(r)
+    r[idx] = [[0.4, -0.2 * dp], [0.9, 2.0 + 0.3 * dp], [1.3, -0.7 * dp]]
+    u[idx] = [[0.1, -1.0], [0.2, 1.0], [0.0, -1.0]]
+    r[sol], u[sol] = [1.0, -0.1 * dp], [0.0, -1.0]
+    r2, u2, n = (np.asarray(x) for x in reflect_at_walls(ctx, jnp.asarray(r), jnp.asarray(u)))
+    assert int(n) == 2
+    np.testing.assert_allclose(r2[idx[:2]], [[0.4, 0.2 * dp], [0.9, 2.0 - 0.3 * dp]], atol=1e-14)
+    np.testing.assert_allclose(u2[idx[:2]], [[0.1, 0.0], [0.2, 0.0]], atol=0)
+    np.testing.assert_array_equal(r2[[idx[2], sol]], r[[idx[2], sol]])
+    np.testing.assert_array_equal(u2[[idx[2], sol]], u[[idx[2], sol]])
 
 
 @pytest.mark.parametrize("res", [6, 8, 11, 18])
