@@ -6,10 +6,13 @@ HDF5 layout of ``output.h5``::
     /particles/kind (N,) int, /particles/body (N,) int       static per-particle labels
     /frames/time (F,), /frames/step (F,)                     one entry per saved frame
     /frames/position (F, N, d), /frames/velocity (F, N, d) (d = 2 or 3), /frames/pressure (F, N)
-    /series/{t, dt, cg_residual, cg_iterations, visc_residual, div_max, u_max} (S,)
+    /series/{t, dt, cg_residual, cg_iterations, visc_residual, div_max, u_max, n_reflected} (S,)
                                                              one entry per step (cg_iterations
                                                              -1: not counted; visc_residual 0:
-                                                             explicit viscous step)
+                                                             explicit viscous step; n_reflected:
+                                                             fluid particles put back from
+                                                             inside a wall, absent in files
+                                                             written before 2026-12-18)
     /bodies/{t} (S,), /bodies/{x, y, u, v, theta, omega} (S, B)
     attrs: config (JSON of the resolved configuration), case (JSON summary)
 
@@ -36,7 +39,8 @@ import tempfile
 import h5py
 import numpy as np
 
-SERIES = ("t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max")
+SERIES = ("t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max",
+          "n_reflected")
 BODY_FIELDS = ("x", "y", "u", "v", "theta", "omega")
 BODY_FIELDS_3D = ("x", "y", "z", "u", "v", "w", "q_w", "q_x", "q_y", "q_z", "omega_x", "omega_y",
                   "omega_z")
@@ -120,7 +124,8 @@ def append_series(path, diag: dict):
     """Append per-step diagnostics (dict of host arrays with leading step axis)."""
     with h5py.File(path, "a") as f:
         for k in SERIES:
-            _append(f["series"][k], diag[k])
+            if k in f["series"]:  # a resumed file from before a series was added lacks it
+                _append(f["series"][k], diag[k])
         _append(f["bodies"]["t"], diag["t"])
         vals = body_columns(diag["body_x"], diag["body_u"], diag["body_theta"],
                             diag["body_omega"])

@@ -365,6 +365,7 @@ def run_case(
             chunk += 1
             sel = {k: np.asarray(getattr(diag, k))[ran] for k in (
                 "t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max",
+                "n_reflected",
                 "body_x", "body_u", "body_theta", "body_omega")}
             io.append_series(h5, sel)
             done = float(state.t) >= t_end

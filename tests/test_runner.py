@@ -49,6 +49,9 @@ def test_xdmf_names_existing_datasets(tmp_path):
             assert f[path].shape == dims, (path, f[path].shape, dims)
         times = [float(g.find("Time").get("Value")) for g in grids]
         np.testing.assert_allclose(times, f["frames/time"][()], rtol=1e-8)
+        # a channel flow never reaches into its walls: nothing reflected (wall_reflection)
+        assert f["series/n_reflected"].shape == f["series/t"].shape
+        assert not np.any(f["series/n_reflected"][()])
     csv = np.loadtxt(tmp_path / "bodies.csv", delimiter=",", skiprows=1, ndmin=2)
     assert csv.shape[1] == 1  # no bodies: the time column only
 

@@ -90,14 +90,24 @@ def bottom_section():
              "the body-wall contact force (`wall_repulsion` c_w). Against Glowinski et al. 2001 "
              f"({reference_data.GLOWINSKI2001_SOURCE}): plateau speed {u_g:.4f}, bottom reached at "
              f"t = {t_g[0]:.1f}-{t_g[1]:.1f}.", "",
-             "| d/dp | c_w | particles | last frame t | y - r there (d) | u_y there | max abs(u_y) | "
-             "against Glowinski | stopped |", "|---|---|---|---|---|---|---|---|---|"]
+             "| d/dp | c_w | particles | last step t | arrival t (u_y first >= 0) | y - r at "
+             "arrival (d / dp) | largest u_y after arrival (rebound) | y - r, u_y at the end | "
+             "max abs(u_y) | against Glowinski | stopped |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     for r in rows:
         _, d = load(r["tag"])
-        vmax = float(np.max(np.abs(d[:, 3])))
+        t, gap, u_y = d[:, 0], d[:, 2] - 0.5, d[:, 3]
+        vmax = float(np.max(np.abs(u_y)))
+        up = np.flatnonzero((u_y >= 0) & (t > 1.0))
+        if up.size:
+            k = int(up[0])
+            arrival = (f"{t[k]:.2f} | {gap[k]:.3f} / {gap[k] * r['resolution']:.2f} | "
+                       f"{np.max(u_y[k:]):+.3f}")
+        else:
+            arrival = "not reached | - | -"
         lines.append(f"| {r['resolution']:g} | {r['wall_repulsion']:g} | {r['n_particles']} | "
-                     f"{d[-1, 0]:.2f} | {d[-1, 2] - 0.5:.3f} | {d[-1, 3]:.3f} | {vmax:.4f} | "
+                     f"{t[-1]:.2f} | {arrival} | {gap[-1]:.3f}, {u_y[-1]:+.3f} | {vmax:.4f} | "
                      f"{100 * (vmax - u_g) / u_g:+.1f} % | {r.get('stopped') or 'no'} |")
         lab = f"d/dp {r['resolution']:g}, c_w {r['wall_repulsion']:g}"
         ax[0].plot(d[:, 0], d[:, 2] - 0.5, label=lab)
@@ -112,13 +122,16 @@ def bottom_section():
     fig.tight_layout()
     fig.savefig(os.path.join(HERE, "sdd_bottom.png"), dpi=110)
     plt.close(fig)
-    lines += ["", "The d/dp 6 run stopped at t = 48.05, after the window in which Glowinski's "
-              "disc reaches the bottom, when a particle left the domain; its last chunk "
-              "(t = 46.37-48.05) was not written, so where the particle left was not seen. The "
-              "likely cause is the known limit of the extrapolated walls at contact "
-              "(`Numerics.wall_pressure`: the fluid row between a body and a wall is squeezed "
-              "into the wall, tests/test_rigid.py). Up to t = 46.37 the approach is in the "
-              "table and figure. ![bottom](sdd_bottom.png)", ""]
+    lines += ["", "Before the wall reflection (`Numerics.wall_reflection`, 2026-12-18) the d/dp 6 "
+              "run stopped at t = 48.05 when a particle left the domain: a fluid particle under "
+              "the disc, squeezed between it and the bottom, crept 0.09 to 0.48 dp into the wall "
+              "over 0.7 time units and then past the escape line (seen in a rerun at c2614e8, "
+              "without the reflection, frames every step: it stopped at t = 48.65). With the "
+              "reflection the squeezed row is put back and no particle leaves; the disc arrives "
+              "(u_y first >= 0) and rebounds off the contact force, an elastic repulsion of the "
+              "eq-27 kind with no damping, so it is not at rest by t = 50 (a real disc at this "
+              "Re is stopped by the lubrication film, which one or two particle rows cannot "
+              "resolve). ![bottom](sdd_bottom.png)", ""]
     return lines
 
 

@@ -3,7 +3,8 @@ u_y(t), and the viscous time-step question (eq 18 applied to all particles vs th
 
 Usage: python experiments/sdd/run.py [table|resolution|dt|implicit|all] [--res R] [--scheme S]
        python experiments/sdd/run.py exact_inertia --res R (Numerics(body_inertia='exact'))
-       python experiments/sdd/run.py bottom --res R [--cw 100] (to t = 50, body-wall contact)
+       python experiments/sdd/run.py bottom --res R [--cw 100] [--t-end 50] [--resume]
+           (to the bottom wall with the body-wall contact force)
        python experiments/sdd/run.py production --res 18 [--v 100] [--viscous-time implicit]
                                      [--resume]
 Writes experiments/sdd/results/*.csv and summary JSON files, then plot.py draws the figures.
@@ -104,7 +105,10 @@ def main(argv=None):
                    help="Numerics.viscous_time of the 'production' run")
     p.add_argument("--v", type=float, default=100.0,
                    help="viscosity ratio V of the 'production' run (tag res<R>_whm_V<V>...)")
-    p.add_argument("--resume", action="store_true", help="continue the 'production' run")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the 'production' or 'bottom' run from its last checkpoint")
+    p.add_argument("--t-end", type=float, default=50.0,
+                   help="end time of the 'bottom' run (with --resume: run on to it)")
     p.add_argument("--analyse-only", action="store_true",
                    help="'bottom': analyse runs/<tag> as it stands, without running")
     p.add_argument("--scheme", default="midpoint", choices=SCHEMES,
@@ -119,8 +123,8 @@ def main(argv=None):
         one_run(tag, a.res, a.v, viscous_time=a.viscous_time, resume=a.resume,
                 checkpoint_every=4, quiet=False, scheme=scheme)
         return 0
-    if a.what == "bottom":  # to the bottom wall (t = 50) with the body-wall contact force
-        one_run(f"res{a.res:g}_whm_V100_bottom_cw{a.cw:g}{sfx}", a.res, 100, t_end=50.0,
+    if a.what == "bottom":  # to the bottom wall (t = --t-end) with the body-wall contact force
+        one_run(f"res{a.res:g}_whm_V100_bottom_cw{a.cw:g}{sfx}", a.res, 100, t_end=a.t_end,
                 wall_repulsion=a.cw, resume=a.resume, checkpoint_every=4, scheme=a.scheme,
                 analyse_only=a.analyse_only)
         return 0
