@@ -86,7 +86,8 @@ def bottom_section():
     u_g = reference_data.GLOWINSKI2001_SDD_PLATEAU_SPEED
     t_g = reference_data.GLOWINSKI2001_SDD_BOTTOM_TIME
     lines = ["## To the bottom wall (body-wall contact, default scheme)", "",
-             "`python experiments/sdd/run.py bottom --res 6 --cw 100`: the same case to t = 50 with "
+             "`python experiments/sdd/run.py bottom --res 6 --cw 100` (and `--res 8`), then the same "
+             "with `--resume --t-end 60`: the same case to t = 60 with "
              "the body-wall contact force (`wall_repulsion` c_w). Against Glowinski et al. 2001 "
              f"({reference_data.GLOWINSKI2001_SOURCE}): plateau speed {u_g:.4f}, bottom reached at "
              f"t = {t_g[0]:.1f}-{t_g[1]:.1f}.", "",
@@ -128,10 +129,16 @@ def bottom_section():
               "over 0.7 time units and then past the escape line (seen in a rerun at c2614e8, "
               "without the reflection, frames every step: it stopped at t = 48.65). With the "
               "reflection the squeezed row is put back and no particle leaves; the disc arrives "
-              "(u_y first >= 0) and rebounds off the contact force, an elastic repulsion of the "
-              "eq-27 kind with no damping, so it is not at rest by t = 50 (a real disc at this "
-              "Re is stopped by the lubrication film, which one or two particle rows cannot "
-              "resolve). ![bottom](sdd_bottom.png)", ""]
+              "(u_y first >= 0) and rebounds off the contact force (an elastic repulsion of the "
+              "eq-27 kind, with no damping of its own; a real disc at this Re is stopped by the "
+              "lubrication film, which one or two particle rows cannot resolve); the fluid damps "
+              "the rebounds, and by t = 60 (`--resume --t-end 60`) the disc rests about one "
+              "spacing above the wall. The reflection keeps acting under the resting disc "
+              "(from the runs' warnings: d/dp 6: 10 crossings put back in 6 steps at t = "
+              "47.9-48.6, then 36 in 36 steps at t = 55.2-60.1; d/dp 8: 61 in 32 steps at "
+              "t = 48.3-49.8, 380 in 148 steps at t = 51.5-60.0). Runs at 2357115 (wall time to t = 60: "
+              "550 s at d/dp 6, 1296 s at d/dp 8, on the 2 cores shared with the test suite and "
+              "with each other). ![bottom](sdd_bottom.png)", ""]
     return lines
 
 
