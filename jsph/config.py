@@ -128,8 +128,8 @@ class Numerics:
     c_w = 100, 40 steps: surface at 0.38 dp, 3 fluid particles more than 0.5 dp inside the wall
     with 'extrapolated' (c_w 1000: 0.94 dp, 1 particle), 0.50 dp and none with 'zero_gradient'
     (tests/test_rigid.py), without ``wall_reflection``; with it (the default) none leave and
-    the disc rests on the wall (the same disc to t = 10: gap 0.30-0.54 dp, about 9 reflections
-    per step).
+    the disc stays on the wall (the same disc to t = 10: gap 0.30-0.54 dp, still bouncing,
+    about 9 reflections per step).
     wall_reflection: True (default, beyond the paper; False in the paper's scheme): a fluid
     particle that a step carries across a box wall's surface, but not more than 0.5 dp into it,
     is put back at its mirror image with its velocity into the wall removed
