@@ -134,8 +134,8 @@ class Numerics:
     particle that a step carries across a box wall's surface, but not more than 0.5 dp into it,
     is put back at its mirror image with its velocity into the wall removed
     (:func:`jsph.step.reflect_at_walls`; counted in ``Diagnostics.n_reflected``, and the runner
-    warns). Deeper crossings still stop the run (particles left the domain). It closes the known
-    limit below, where no wall pressure holds the single fluid row between a body and a wall.
+    warns). Deeper crossings still stop the run (particles left the domain). It closes the limit of
+    both wall pressures above: neither holds the single fluid row between a body and a wall.
     body_inertia: 'particles' (default, the paper) gives a body the mass and moment of inertia of
     its particles (sum of 1/psi and of |r|^2/psi, eq 12), which differ from the shape's at a
     finite resolution (measured for the SDD disc: volume +4.8 %, +0.8 %, -2.6 %, -0.1 % and
