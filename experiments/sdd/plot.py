@@ -78,6 +78,43 @@ def midpoint_section():
     return rows, lines
 
 
+def bottom_arrival(d):
+    """(index, t) of the first step after t = 1 with u_y >= 0 (the disc stopped by the bottom) in
+    a run's CSV rows, or None."""
+    t, u_y = d[:, 0], d[:, 3]
+    up = np.flatnonzero((u_y >= 0) & (t > 1.0))
+    return (int(up[0]), float(t[up[0]])) if up.size else None
+
+
+def bottom_metrics():
+    """summary.json metrics of the runs to the bottom (Glowinski et al. 2001 as reference)."""
+    u_g = reference_data.GLOWINSKI2001_SDD_PLATEAU_SPEED
+    t_g = reference_data.GLOWINSKI2001_SDD_BOTTOM_TIME
+    src = reference_data.GLOWINSKI2001_SOURCE
+    out = []
+    for p in sorted(glob.glob(os.path.join(RES, "res*_bottom_*.json"))):
+        r = json.load(open(p))
+        _, d = load(r["tag"])
+        common = dict(resolution={"d_over_dp": r["resolution"]}, n_particles=r["n_particles"],
+                      wall_repulsion=r["wall_repulsion"], t_end=float(d[-1, 0]),
+                      scheme="default (midpoint, extrapolated walls, wall reflection)")
+        out.append(summary.relative_error(
+            f"largest settling speed on the way to the bottom, d/dp={r['resolution']:g}",
+            float(np.max(np.abs(d[:, 3]))), u_g, src, **common))
+        arr = bottom_arrival(d)
+        if arr is not None:
+            out.append(summary.criterion(
+                f"arrival at the bottom (u_y first >= 0), d/dp={r['resolution']:g}",
+                f"within Glowinski et al.'s {t_g[0]:.1f}-{t_g[1]:.1f}", arr[1],
+                bool(t_g[0] <= arr[1] <= t_g[1]), reference=src, **common))
+        end = abs(float(d[-1, 3]))
+        out.append(summary.criterion(
+            f"at rest on the bottom at the end, d/dp={r['resolution']:g}",
+            "|u_y| below 0.01 at the last step and no particle left the domain", end,
+            bool(end < 0.01 and not r.get("stopped")), **common))
+    return out
+
+
 def bottom_section():
     """The runs to the bottom wall with the body-wall contact force (run.py bottom)."""
     rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(RES, "res*_bottom_*.json")))]
@@ -100,9 +137,9 @@ def bottom_section():
         _, d = load(r["tag"])
         t, gap, u_y = d[:, 0], d[:, 2] - 0.5, d[:, 3]
         vmax = float(np.max(np.abs(u_y)))
-        up = np.flatnonzero((u_y >= 0) & (t > 1.0))
-        if up.size:
-            k = int(up[0])
+        arr = bottom_arrival(d)
+        if arr is not None:
+            k = arr[0]
             arrival = (f"{t[k]:.2f} | {gap[k]:.3f} / {gap[k] * r['resolution']:.2f} | "
                        f"{np.max(u_y[k:]):+.3f}")
         else:
@@ -477,6 +514,7 @@ def main():
         metrics.append(summary.criterion("float32 CG iterations against float64",
                                          "mean iterations per step at most 1.3x (issue 15)",
                                          ratio, bool(ratio <= 1.3), **common))
+    metrics += bottom_metrics()
     if metrics:
         summary.write_summary(os.path.join(HERE, "summary.json"), "sdd", metrics,
                               precision="float64", device="cpu (2 cores)", wall_seconds=wall)
