@@ -224,7 +224,7 @@ def _range_preconditioner(A: PPEMatrix, M):
     return lambda r: without_constants(A, M(without_constants(A, r)))
 
 
-def _warm_started_cg(A: PPEMatrix, b, p0, tol, maxiter, M):
+def _warm_started_cg(A0: PPEMatrix, b, p0, tol, maxiter, M):
     """``solve(matvec, rhs)`` for ``lax.custom_linear_solve``: CG (``jax.scipy.sparse.linalg.cg``,
     stopping at |r| <= tol |rhs|) on the range part of ``rhs`` (:func:`without_constants`), started
     from p0 scaled by <rhs, b> / <b, b>.
@@ -239,10 +239,9 @@ def _warm_started_cg(A: PPEMatrix, b, p0, tol, maxiter, M):
     tests/test_gradients.py's approaching pair from the second step on, where the right-hand side
     came out exactly zero under one order of the pairs in a row and not another). Scaled, the
     start is zero for a zero right-hand side, and the tangent solve keeps to the range of A as
-    the pressure solve does."""
+    the pressure solve does. ``A0``: the matrix without derivatives (for the projection)."""
     b0 = jax.lax.stop_gradient(b)
     p0 = jax.lax.stop_gradient(p0)
-    A0 = jax.lax.stop_gradient(A)
     bb = jnp.vdot(b0, b0)
 
     def solve(matvec, rhs):
@@ -288,20 +287,20 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     is returned with zero mean over the active particles (the level is arbitrary).
     """
     active = A.active
+    A0 = jax.lax.stop_gradient(A)  # the preconditioner and projections carry no derivative
 
     def matvec(x):
         return ppe_matvec(A, x)
 
     if M is None and jacobi:
         M = jacobi_preconditioner(A)
-    M = _range_preconditioner(jax.lax.stop_gradient(A), M)
-    b = without_constants(jax.lax.stop_gradient(A), b)
+    M = _range_preconditioner(A0, M)
+    b = without_constants(A0, b)
     tol = attainable_tol(tol, b.dtype)
     p0 = jnp.where(active, p0, 0.0)
-    p = jax.lax.custom_linear_solve(matvec, b, _warm_started_cg(A, b, p0, tol, maxiter, M),
+    p = jax.lax.custom_linear_solve(matvec, b, _warm_started_cg(A0, b, p0, tol, maxiter, M),
                                     symmetric=True)
     bnorm = jnp.linalg.norm(jax.lax.stop_gradient(b))
-    A0 = jax.lax.stop_gradient(A)
 
     def matvec0(x):
         return ppe_matvec(A0, x)

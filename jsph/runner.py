@@ -164,6 +164,19 @@ def reflection_message(diag, ran) -> str:
             "Numerics.wall_reflection)")
 
 
+def warn_or_stop(diag, ran, numerics: Numerics, where: str, stop_note: str = ""):
+    """After a chunk: log :func:`solver_limit_message` (raise :class:`SimulationError` instead
+    when ``numerics.cg_fail``, with ``stop_note`` appended) and :func:`reflection_message`."""
+    msg = solver_limit_message(diag, ran, numerics, where)
+    if msg:
+        if numerics.cg_fail:
+            raise SimulationError(msg + "; stopping because cg_fail is set" + stop_note)
+        log.warning("%s", msg)
+    msg = reflection_message(diag, ran)
+    if msg:
+        log.warning("%s", msg)
+
+
 def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
                   chunk_steps: int = 10, max_reallocations: int = 4):
     """Advance ``state`` to ``t_end`` in memory, yielding ``(state, nbrs, diag)`` after each
@@ -200,14 +213,7 @@ def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
         what = diverged_message(diag, ran, int(state.step))
         if what:
             raise SimulationError(f"{what}; the last good state is at t = {float(state.t):.6g}")
-        msg = solver_limit_message(diag, ran, numerics, f"near t = {float(state.t):.6g}")
-        if msg:
-            if numerics.cg_fail:
-                raise SimulationError(msg + "; stopping because cg_fail is set")
-            log.warning("%s", msg)
-        msg = reflection_message(diag, ran)
-        if msg:
-            log.warning("%s", msg)
+        warn_or_stop(diag, ran, numerics, f"near t = {float(state.t):.6g}")
         state, nbrs = new_state, new_nbrs
         yield state, nbrs, jax.tree_util.tree_map(lambda x, keep=ran: np.asarray(x)[keep], diag)
 
@@ -352,15 +358,8 @@ def run_case(
                 raise SimulationError(
                     f"{what}; the last good checkpoint is {ckpt} (t = {ckpt_t:.6g}); the output "
                     f"holds the frames up to t = {float(state.t):.6g}")
-            msg = solver_limit_message(diag, ran, numerics, f"near t = {float(state.t):.6g}")
-            if msg:
-                if numerics.cg_fail:
-                    raise SimulationError(msg + "; stopping because cg_fail is set; the last good "
-                                          f"checkpoint is {ckpt} (t = {ckpt_t:.6g})")
-                log.warning("%s", msg)
-            msg = reflection_message(diag, ran)
-            if msg:
-                log.warning("%s", msg)
+            warn_or_stop(diag, ran, numerics, f"near t = {float(state.t):.6g}",
+                         f"; the last good checkpoint is {ckpt} (t = {ckpt_t:.6g})")
             state, nbrs = new_state, new_nbrs
             chunk += 1
             sel = {k: np.asarray(getattr(diag, k))[ran] for k in (
