@@ -43,8 +43,14 @@ def set_param(params: Params, name: str, value) -> Params:
 
 def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoint: bool = True,
                   light_carry: bool = True):
-    """(stepper, nbrs0, f) with f(params, nbrs) -> ((state, nbrs), diag) over n_steps steps
-    (``checkpoint``, ``light_carry``: see :func:`jsph.step.make_rollout`).
+    """(stepper, nbrs0, f) with f(params, nbrs, arrays=None) -> ((state, nbrs), diag) over
+    n_steps steps (``checkpoint``, ``light_carry``: see :func:`jsph.step.make_rollout`).
+
+    ``arrays``: the case's :class:`~jsph.step.CaseArrays` (``stepper.arrays``, or another case's
+    of equal shapes) as an argument. Left out, f reads ``stepper.arrays`` as constants of the
+    compiled program; passed through ``jax.jit`` they are arguments instead, which keeps
+    positions, kinds and wall data out of the program (on 3-D cases XLA spends minutes folding
+    such constants) and lets one compiled program serve every case of equal shapes.
 
     A gradient is only as good as the trajectory under it: a neighbour list that overflowed
     truncates pair rows, and an unconverged solve leaves the divergence in. ``diag`` reports
@@ -54,9 +60,12 @@ def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoin
     nbrs0 = stepper.allocate()
     rollout = make_rollout(stepper, n_steps, checkpoint=checkpoint, light_carry=light_carry)
 
-    def f(params: Params, nbrs):
-        s0 = stepper.init(params, nbrs)
-        return rollout(s0, nbrs, params)
+    def f(params: Params, nbrs, arrays=None):
+        if arrays is None:
+            return rollout(stepper.init(params, nbrs), nbrs, params)
+        bound = stepper.bind(arrays)
+        run = make_rollout(bound, n_steps, checkpoint=checkpoint, light_carry=light_carry)
+        return run(bound.init(params, nbrs), nbrs, params)
 
     return stepper, nbrs0, f
 
@@ -222,15 +231,18 @@ def fit_gauss_newton(
     rtol: float = 1e-6,
     max_log_step: float = 1.5,
     callback: Callable | None = None,
+    args: tuple = (),
 ):
-    """Least squares over positive parameters jointly: minimise |residual(values)|^2 by
+    """Least squares over positive parameters jointly: minimise |residual(values, *args)|^2 by
     Gauss-Newton in theta = log p. ``residual`` takes {name: value} (traced scalars) and returns
-    an array; its Jacobian J (M, K) in theta comes from K forward-mode tangents of one pass
-    (``jax.jvp`` under ``jax.vmap``) per iteration, and theta -= (J^T J)^+ J^T r, the step
-    scaled down so that no component exceeds ``max_log_step``. Converges in a few evaluations
-    when the model fits (zero residual at the optimum), where L-BFGS needs line searches of
-    reverse-mode gradients. Stops when the largest |step in theta| falls below ``rtol`` or after
-    ``steps`` iterations.
+    an array (``args``: arrays it reads, passed to its compiled program as arguments rather than
+    closed over as constants, for example a case's :class:`~jsph.step.CaseArrays`, see
+    :func:`trajectory_fn`); its Jacobian J (M, K) in theta comes from K forward-mode tangents
+    of one pass (``jax.jvp`` under ``jax.vmap``) per iteration, and theta -= (J^T J)^+ J^T r,
+    the step scaled down so that no component exceeds ``max_log_step``. Converges in a few
+    evaluations when the model fits (zero residual at the optimum), where L-BFGS needs line
+    searches of reverse-mode gradients. Stops when the largest |step in theta| falls below
+    ``rtol`` or after ``steps`` iterations.
 
     Each history entry also holds ``formal_std_log``: sqrt(diag(s^2 (J^T J)^-1)) with
     s^2 = |r|^2 / (M - K), the standard errors of log p that independent residual noise of
@@ -241,19 +253,20 @@ def fit_gauss_newton(
     """
     names, theta = _log_start(init, "fit_gauss_newton")
 
-    def res(th):
-        return jnp.ravel(residual({k: jnp.exp(th[i]) for i, k in enumerate(names)}))
+    def res(th, extra):
+        return jnp.ravel(residual({k: jnp.exp(th[i]) for i, k in enumerate(names)}, *extra))
 
     @jax.jit
-    def lin(th):
+    def lin(th, extra):
         """The residual and its Jacobian (M, K) from one primal pass with K tangents."""
         basis = jnp.eye(th.size, dtype=th.dtype)
-        r, cols = jax.vmap(lambda t: jax.jvp(res, (th,), (t,)), out_axes=(None, 0))(basis)
+        r, cols = jax.vmap(lambda t: jax.jvp(lambda x: res(x, extra), (th,), (t,)),
+                           out_axes=(None, 0))(basis)
         return r, cols.T
 
     hist = []
     for k in range(steps):
-        r, jac = (np.asarray(x, dtype=np.float64) for x in lin(theta))
+        r, jac = (np.asarray(x, dtype=np.float64) for x in lin(theta, tuple(args)))
         loss = float(r @ r)
         jtj = jac.T @ jac
         if not (np.isfinite(loss) and np.all(np.isfinite(jtj))) or not np.any(np.diag(jtj) > 0):
@@ -288,12 +301,14 @@ def fit_scalar_gauss_newton(
     rtol: float = 1e-6,
     max_log_step: float = 1.5,
     callback: Callable | None = None,
+    args: tuple = (),
 ):
     """Least squares over one positive scalar p: :func:`fit_gauss_newton` with one parameter
-    (one jvp per iteration). Returns (p, history: list of dicts with step, value,
-    loss = |r|^2, step_log, formal_std_log)."""
-    values, hist = _one_parameter(fit_gauss_newton, lambda p: residual(p["value"]), init,
-                                  callback, steps=steps, rtol=rtol, max_log_step=max_log_step)
+    (one jvp per iteration; ``residual(p, *args)``). Returns (p, history: list of dicts with
+    step, value, loss = |r|^2, step_log, formal_std_log)."""
+    values, hist = _one_parameter(fit_gauss_newton, lambda p, *a: residual(p["value"], *a),
+                                  init, callback, steps=steps, rtol=rtol,
+                                  max_log_step=max_log_step, args=args)
     return values["value"], hist
 
 

@@ -20,6 +20,7 @@ from jsph.calibrate import (
 )
 from jsph.cases.box import build_box
 from jsph.config import Numerics
+from jsph.phases import FLUID
 from jsph.runner import SimulationError
 from jsph.step import make_rollout, make_stepper
 
@@ -97,6 +98,27 @@ def test_twin_experiment_recovers_viscosity_ratio():
     assert abs(v_gn - 3.0) / 3.0 < 1e-4, (v_gn, hist_gn)
     assert len(hist_gn) <= 10, hist_gn
     assert np.isfinite(hist_gn[-1]["loss"])
+
+
+def test_trajectory_takes_the_case_arrays_as_an_argument():
+    """f(params, nbrs, arrays) under jit: the case's arrays as arguments of the program give the
+    run of the closed-over ones, and changed arrays (a uniform initial drift of the fluid) change
+    the run through the same compiled program, which is not recompiled."""
+    disc = ({"shape": "disc", "center": (2.0, 3.0), "radius": 0.5, "V": 10.0, "D": 1.5},)
+    case, (stepper, nbrs, f) = _settling(3, disc)
+    closed = jax.jit(lambda p: f(p, nbrs)[0][0].body_u)(case.params)
+    run = jax.jit(lambda p, arr: f(p, nbrs, arr)[0][0].body_u)
+    same = run(case.params, stepper.arrays)
+    fluid = jnp.asarray(case.kind == FLUID)[:, None]
+    drift = jnp.where(fluid, jnp.asarray([0.05, 0.0]), 0.0)
+    moved = dataclasses.replace(stepper.arrays, velocities=stepper.arrays.velocities + drift)
+    other = run(case.params, moved)
+    # the same arithmetic, fused differently: rounding only (|u| ~ 0.05)
+    np.testing.assert_allclose(np.asarray(same), np.asarray(closed), rtol=0, atol=1e-12)
+    assert run._cache_size() == 1
+    # the drift (into the closed box's walls: the projection turns it into a pressure push) moves
+    # the disc along x by far more than rounding (measured: u_x -0.0216 against -2.9e-7)
+    assert abs(float(other[0, 0] - same[0, 0])) > 1e-3, (other, same)
 
 
 def _approaching_pair():

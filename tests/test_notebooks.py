@@ -8,7 +8,8 @@ import nbformat
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-NOTEBOOKS = ("01_settling_disc.ipynb", "02_calibrate_V.ipynb", "03_sweep.ipynb")
+NOTEBOOKS = ("01_settling_disc.ipynb", "02_calibrate_V.ipynb", "03_sweep.ipynb",
+             "04_calibrate_sphere_3d.ipynb")
 
 
 def _read(name):
