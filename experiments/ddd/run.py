@@ -1,7 +1,7 @@
 """DDD experiment: two discs settling one above the other, drafting-kissing-tumbling (paper section
 3.2, Figs. 4-6, Table 2).
 
-Usage: python experiments/ddd/run.py [ddd1|ddd2|all] [--res R] [--cr 0.1,0.5,2]
+Usage: python experiments/ddd/run.py [ddd1|ddd2|all] [--res R] [--cr 0.1,0.5,2] [--resume]
 then   python experiments/ddd/plot.py
 float64, CPU. Per run it records y(t), u_y(t) of both discs and the minimum surface gap
 (|x_1 - x_2| - d) / d; "kissing" is a gap below 2 dp, "tumbling" that after the closest approach the
@@ -33,13 +33,18 @@ RUNS = os.path.join(HERE, "runs")
 T_END = {"ddd1": 80.0, "ddd2": 26.0}  # DDD2: both discs reach the bottom wall near t = 30
 
 
-def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint"):
+def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
+        resume=False):
+    """One run into runs/<tag>; ``resume`` continues it from its last checkpoint (the wall time
+    of the earlier invocations, kept in runs/<tag>/wall_seconds.txt, is added)."""
     tag = f"{name}_res{resolution:g}_cr{cr:g}{scheme_tag(scheme)}"
     num = scheme_numerics(scheme)
     build = ddd.build_ddd1 if name == "ddd1" else ddd.build_ddd2
     t_end = T_END[name] if t_end is None else t_end
     case = build(resolution=resolution, repulsion=cr, numerics=num, t_end=t_end)
     out = os.path.join(RUNS, tag)
+    wall_file = os.path.join(out, "wall_seconds.txt")
+    before = float(open(wall_file).read()) if resume and os.path.exists(wall_file) else 0.0
     t0 = time.perf_counter()
     stopped = None
     if analyse_only:  # an earlier run's output (wall time unknown: -1)
@@ -47,10 +52,14 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint")
     else:
         try:
             run_case(case, num, out, t_end=t_end, steps_per_chunk=25, frame_every=8,
-                     checkpoint_every=40, quiet=True)
+                     checkpoint_every=8, quiet=True, resume=resume)
         except SimulationError as e:  # keep and analyse what was written before the failure
             stopped = str(e)
-    wall = time.perf_counter() - t0 if not analyse_only else -1.0
+        finally:  # also when interrupted: the next --resume adds this invocation's time
+            os.makedirs(out, exist_ok=True)
+            with open(wall_file, "w") as fh:
+                fh.write(repr(before + time.perf_counter() - t0))
+    wall = before + time.perf_counter() - t0 if not analyse_only else -1.0
     d = io.read_output(os.path.join(out, "output.h5"))
     t = d["bodies/t"]
     x, y = d["bodies/x"], d["bodies/y"]
@@ -94,13 +103,15 @@ def main(argv=None):
     p.add_argument("--cr", default="0.5")
     p.add_argument("--t-end", type=float, default=None)
     p.add_argument("--analyse-only", action="store_true")
+    p.add_argument("--resume", action="store_true",
+                   help="continue each run from its last checkpoint (runs/<tag>/checkpoint.npz)")
     p.add_argument("--scheme", default="midpoint", choices=SCHEMES,
                    help="midpoint: the default Numerics; paper: jsph.config.paper_numerics")
     a = p.parse_args(argv)
     crs = [float(c) for c in a.cr.split(",")]
     for name in (("ddd1", "ddd2") if a.what == "all" else (a.what,)):
         for cr in crs:
-            one(name, a.res, cr, a.t_end, a.analyse_only, a.scheme)
+            one(name, a.res, cr, a.t_end, a.analyse_only, a.scheme, a.resume)
 
 
 if __name__ == "__main__":
