@@ -266,8 +266,14 @@ def main():
                   "(d/dp 6, 8) and `python experiments/sdd/run.py production --res 18 "
                   "--viscous-time implicit [--resume]`. The wall times were measured while the "
                   "2 cores also ran other jobs (the test suite, other experiments), so they are "
-                  "upper bounds; the d/dp 18 run's also include about 12 min during which it was paused "
-                  "for the peer benchmark.", "",
+                  "upper bounds. The d/dp 18 row is the run of 2026-12-18 at b26d4f4 (the "
+                  "multigrid-preconditioned PPE, `cg_precond=auto`, and the row-layout pair sums; "
+                  "for about 20 of its 50 min the 2 cores also ran 3-D notebook runs and test "
+                  "files): 3030 s against 8527 s for the same run at e78574f on 2026-12-16 "
+                  "(Jacobi CG, 12 min of it paused for the peer benchmark; "
+                  "results/res18_whm_V100_implicit_jacobi_e78574f.*), 2.8x; the two "
+                  "trajectories agree to 1.0e-3 in y and 3.3e-4 in u_y at every step (both "
+                  "solves stop at cg_tol = 1e-6) and take the same 508 steps.", "",
                   "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop "
                   "| u_y(30) | paper u_y | u_y error | explicit u_y(30), same d/dp |",
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
