@@ -49,8 +49,10 @@ def trajectory_fn(case: Case, numerics: Numerics | None, n_steps: int, checkpoin
     ``arrays``: the case's :class:`~jsph.step.CaseArrays` (``stepper.arrays``, or another case's
     of equal shapes) as an argument. Left out, f reads ``stepper.arrays`` as constants of the
     compiled program; passed through ``jax.jit`` they are arguments instead, which keeps
-    positions, kinds and wall data out of the program (on 3-D cases XLA spends minutes folding
-    such constants) and lets one compiled program serve every case of equal shapes.
+    positions, kinds and wall data out of the program and lets one compiled program serve every
+    case of equal shapes (XLA folds embedded arrays at compile time: 3 steps of a 3380-particle
+    3-D sphere case compiled in 40 s with them as constants, 5 s as arguments). Pass ``nbrs``
+    as an argument too: closed over, its index array is embedded as well.
 
     A gradient is only as good as the trajectory under it: a neighbour list that overflowed
     truncates pair rows, and an unconverged solve leaves the divergence in. ``diag`` reports
