@@ -20,6 +20,45 @@ RES = os.path.join(HERE, "results")
 # ../shared/PARAMETERS.md; the c_r values lost their power of ten in extraction.
 TABLE2_CHOSEN_GAP = 0.0659
 
+# notes on particular runs, shown in their case's section when the run is in results/
+RUN_NOTES = {
+    "ddd1_res8_cr4_midpoint": [
+        "",
+        ("DDD1 at d/dp 8 is the odd one out: as the upper disc enters the lower one's wake it "
+         "drifts sideways (its x from 5.01 to 4.62 by t = 24, the lower disc's from 5.00 to "
+         '5.31; results/ddd1_res8_cr4_midpoint.csv), to the left although the 0.02 d offset that'
+         ' breaks the symmetry is to the right, so the pair tumble from a wider approach (0.36 '
+         'd, 2.9 dp, at t = 27.3). At d/dp 6 and 11 the upper disc stays in line until it kisses'
+         ' (0.096 d at t = 26.7 and 0.036 d at t = 29.1). Our reading, not checked: at d/dp 8 '
+         "the particle lattice's own asymmetry about the discs' axis outweighs the offset. After"
+         ' tumbling the three settle at nearly the same speeds (u_y of the lower and upper disc '
+         'at t = 80: -0.186 / -0.209, -0.186 / -0.213, -0.176 / -0.205 at d/dp 6, 8, 11).'),
+        "",
+        ('Pressure solves at d/dp 11 (39912 particles, multigrid CG): 43 of the 1955 steps ended'
+         ' with a reported relative residual above cg_tol = 1e-6, 14 above 1e-4, the largest '
+         '6.8e-3 at t = 46.8 (the runner warned 7 times; runs/<tag>/output.h5 '
+         'series/cg_residual), mostly in pairs of consecutive steps; at d/dp 8, 6 steps up to '
+         '7.9e-6; the d/dp 6 runs and SDD at d/dp 18 none. Rerun with iteration counts (d/dp 8, '
+         'to t = 6.8), CG stopped after 9 iterations on its own residual at the two steps that '
+         'reported 4.9e-6, so the reported residual, taken after the pressure is shifted to zero'
+         ' mean over the active particles, is not the residual CG converged on. Not resolved: '
+         'our suspicion is active rows of the PPE without a coupled neighbour (identity rows '
+         "whose right-hand side is not zero, which the shift moves); these runs' trajectories "
+         'may carry that error at those steps.'),
+    ],
+    "ddd2_res8_cr64_midpoint": [
+        "",
+        ("DDD2 at d/dp 8 takes another path: the upper disc leaves the lower one's wake sideways"
+         ' at t = 6-9 (x from 4.0 to 3.2 while the lower stays at 4.0; '
+         'results/ddd2_res8_cr64_midpoint.csv), falls beside it, and the pair come closest only '
+         'at t = 19.6 near the bottom, 2.0 dp apart (no kissing by the 2 dp rule); at d/dp 6 the'
+         ' upper disc stays in the wake, kisses at t = 9.2 and tumbles. At Rep 391 the drafting '
+         'path depends on small disturbances (the 0.02 d offset that breaks the symmetry, the '
+         'particle lattice), so one run per resolution gives no converged DKT time here; an '
+         'ensemble of offsets would be needed (not run).'),
+    ],
+}
+
 
 def runs(name):
     out = []
@@ -163,41 +202,9 @@ def main():
                           f"{'yes' if old['kissing'] else 'no'}, "
                           f"{'yes' if old['tumbling'] else 'no'})."]
         lines += resolution_section(rs)
-        if name == "ddd1" and any(i["tag"] == "ddd1_res8_cr4_midpoint" for i, _ in rs):
-            lines += ["", "DDD1 at d/dp 8 is the odd one out: as the upper disc enters the "
-                      "lower one's wake it drifts sideways (its x from 5.01 to 4.62 by t = 24, "
-                      "the lower disc's from 5.00 to 5.31; results/ddd1_res8_cr4_midpoint.csv), "
-                      "to the left although the 0.02 d offset that breaks the symmetry is to the "
-                      "right, so the pair tumble from a wider approach (0.36 d, 2.9 dp, at "
-                      "t = 27.3). At d/dp 6 and 11 the upper disc stays in line until it kisses "
-                      "(0.096 d at t = 26.7 and 0.036 d at t = 29.1). Our reading, not "
-                      "checked: at d/dp 8 the particle lattice's own asymmetry about the "
-                      "discs' axis outweighs the offset. After tumbling the three settle at "
-                      "nearly the same speeds (u_y of the lower and upper disc at t = 80: -0.186 / "
-                      "-0.209, -0.186 / -0.213, -0.176 / -0.205 at d/dp 6, 8, 11).", "",
-                      "Pressure solves at d/dp 11 (39912 particles, multigrid CG): 43 of the "
-                      "1955 steps ended with a reported relative residual above cg_tol = 1e-6, "
-                      "14 above 1e-4, the largest 6.8e-3 at t = 46.8 (the runner warned 7 "
-                      "times; runs/<tag>/output.h5 series/cg_residual), mostly in pairs of "
-                      "consecutive steps; at d/dp 8, 6 steps up to 7.9e-6; the d/dp 6 runs and "
-                      "SDD at d/dp 18 none. Rerun with iteration counts (d/dp 8, to t = 6.8), "
-                      "CG stopped after 9 iterations on its own residual at the two steps that "
-                      "reported 4.9e-6, so the reported residual, taken after the pressure is "
-                      "shifted to zero mean over the active particles, is not the residual CG "
-                      "converged on. Not resolved: our suspicion is active rows of the PPE "
-                      "without a coupled neighbour (identity rows whose right-hand side is not "
-                      "zero, which the shift moves); these runs' trajectories may carry that "
-                      "error at those steps."]
-        if name == "ddd2" and any(i["tag"] == "ddd2_res8_cr64_midpoint" for i, _ in rs):
-            lines += ["", "DDD2 at d/dp 8 takes another path: the upper disc leaves the lower "
-                      "one's wake sideways at t = 6-9 (x from 4.0 to 3.2 while the lower stays "
-                      "at 4.0; results/ddd2_res8_cr64_midpoint.csv), falls beside it, and the "
-                      "pair come closest only at t = 19.6 near the bottom, 2.0 dp apart (no "
-                      "kissing by the 2 dp rule); at d/dp 6 the upper disc stays in the wake, "
-                      "kisses at t = 9.2 and tumbles. At Rep 391 the drafting path depends on "
-                      "small disturbances (the 0.02 d offset that breaks the symmetry, the "
-                      "particle lattice), so one run per resolution gives no converged DKT "
-                      "time here; an ensemble of offsets would be needed (not run)."]
+        for tag, note in RUN_NOTES.items():
+            if any(i["tag"] == tag for i, _ in rs):
+                lines += note
         if name == "ddd1":
             lines += ["", f"Paper Table 2 (d/dp = 14.5): the chosen c_r gives a minimum gap of "
                       f"{TABLE2_CHOSEN_GAP} d, about one particle spacing; smaller c_r let the discs "
