@@ -40,11 +40,11 @@ RUN_NOTES = {
          'series/cg_residual), mostly in pairs of consecutive steps; at d/dp 8, 6 steps up to '
          '7.9e-6; the d/dp 6 runs and SDD at d/dp 18 none. Rerun with iteration counts (d/dp 8, '
          'to t = 6.8), CG stopped after 9 iterations on its own residual at the two steps that '
-         'reported 4.9e-6, so the reported residual, taken after the pressure is shifted to zero'
-         ' mean over the active particles, is not the residual CG converged on. Not resolved: '
-         'our suspicion is active rows of the PPE without a coupled neighbour (identity rows '
-         "whose right-hand side is not zero, which the shift moves); these runs' trajectories "
-         'may carry that error at those steps.'),
+         'reported 4.9e-6; instrumenting jsph.ppe.solve_pressure there puts the whole excess on '
+         'the coupled rows of the PPE (no active row lacks a coupled neighbour, so the final '
+         'shift of the pressure to zero mean is not the cause): the true residual of the system '
+         'CG solved is 5x the tolerance its recurrence met. Why is not known (not resolved); '
+         "these runs' trajectories may carry that error at those steps."),
     ],
     "ddd2_res8_cr64_midpoint": [
         "",
