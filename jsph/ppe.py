@@ -132,6 +132,9 @@ def ell_width(pairs: Pairs, n: int) -> int:
     return max(1, int(math.ceil(pairs.i.shape[0] / max(n, 1))))
 
 
+ROW_FLOOR = 1e-8  # relative to the largest row sum of the weights; see assemble_ppe
+
+
 def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPEMatrix:
     """Pack the pair weights of eq (24) into :class:`PPEMatrix` (once per step).
 
@@ -139,9 +142,19 @@ def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPE
     pairs get weight 0). Otherwise a pair's slot in its row is its rank among the coupled pairs
     (both ends active) of that row: with the i-sorted compacted buffer (``pairs.sorted``) that is
     its position minus the row's start; unsorted pairs are stably sorted by row first.
+
+    Rows whose coupled weights sum to less than ``ROW_FLOOR`` times the largest row sum are cut
+    loose: their pairs are not coupled (in both directions, so A stays symmetric) and they become
+    identity rows (``unit``). Such a row is a particle that touches the rest only through pairs
+    at the very edge of the kernel support; found in DDD1 at d/dp 8 (one pair of weight 5e-33
+    against row sums of about 0.9), where it made A nearly singular: that row's pressure came out
+    at -9e10, and rounding of it left the true residual at 5e-6 after CG had met 1e-6.
     """
     n = active.shape[0]
     coupled = pairs.mask & active[pairs.i] & active[pairs.j]
+    sums = pair_sum(pairs, jnp.where(coupled, jax.lax.stop_gradient(weights), 0.0), n)
+    loose = active & (sums < ROW_FLOOR * jnp.max(jnp.where(active, sums, 0.0)))
+    coupled = coupled & ~loose[pairs.i] & ~loose[pairs.j]
     if pairs.width is not None and width is None:  # the pairs are in row layout already
         k = pairs.width
         w_ell = jnp.where(coupled, weights, 0.0).reshape(n, k)
@@ -284,7 +297,8 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
     The right-hand side and the preconditioner are kept to the range of A
     (:func:`without_constants`; the constant is the null space of the coupled rows), and ``tol``
     is raised to :func:`attainable_tol` of the working precision. The pressure
-    is returned with zero mean over the active particles (the level is arbitrary).
+    is returned with zero mean over the coupled rows (their level is arbitrary); identity rows
+    keep their value (shifting them too made the residual there the shift).
     """
     active = A.active
     A0 = jax.lax.stop_gradient(A)  # the preconditioner and projections carry no derivative
@@ -310,8 +324,9 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
         dp, _ = cg(matvec0, r, x0=jnp.zeros_like(r), tol=0.0, atol=tol * bnorm,
                    maxiter=maxiter, M=M)
         p = p + jax.lax.stop_gradient(dp)
-    nact = jnp.maximum(jnp.sum(active), 1)
-    p = jnp.where(active, p - jnp.sum(jnp.where(active, p, 0.0)) / nact, 0.0)
+    free = active & ~A0.unit  # the coupled rows: their level is arbitrary, the identity rows' not
+    nfree = jnp.maximum(jnp.sum(free), 1)
+    p = jnp.where(free, p - jnp.sum(jnp.where(free, p, 0.0)) / nfree, jnp.where(active, p, 0.0))
     res = jax.lax.stop_gradient(b - matvec(p))
     rel = jnp.linalg.norm(res) / jnp.where(bnorm > 0, bnorm, 1.0)
     return p, rel

@@ -413,3 +413,23 @@ def test_projection_of_manufactured_field():
     div1 = operators.divergence(pairs, u1, psi, a_inv)
     assert float(jnp.abs(div1).max()) < 0.25 * float(jnp.abs(div0).max())
     assert float(jnp.abs(u1 - u_sol).max()) < 0.12
+
+
+def test_a_row_coupled_only_at_the_support_edge_is_cut_loose(channel):
+    """A fluid particle whose pairs all carry weights of 1e-30 (as at the very edge of the kernel
+    support; DDD1 at d/dp 8 had one of 5e-33): assemble_ppe makes it an identity row and drops
+    its pairs both ways, so the solve stays well posed. Kept coupled, that row's pressure is of
+    order b_i / w (-9e10 in DDD1) and its rounding spoils the residual."""
+    act = np.asarray(channel.active)
+    i, j = np.asarray(channel.pairs.i), np.asarray(channel.pairs.j)
+    k = int(np.flatnonzero(act)[len(np.flatnonzero(act)) // 2])
+    touch = (i == k) | (j == k)
+    w = jnp.where(jnp.asarray(touch), 1e-30 * channel.weights, channel.weights)
+    A = ppe.assemble_ppe(channel.pairs, w, channel.active)
+    assert bool(A.unit[k]) and bool(A.active[k])
+    assert not np.any(np.asarray(A.nbr)[~np.asarray(A.unit)] == k)  # nobody couples to k
+    rng = np.random.default_rng(3)
+    b = jnp.where(channel.active, jnp.asarray(rng.standard_normal(channel.case.n)), 0.0)
+    p, res = ppe.solve_pressure(A, b, jnp.zeros(channel.case.n), 1e-8, 1000)
+    assert float(res) <= 1e-7  # 10x the tolerance: the reported residual is the true one
+    assert float(jnp.max(jnp.abs(p))) < 1e3 * float(jnp.max(jnp.abs(b)))
