@@ -38,13 +38,16 @@ RUN_NOTES = {
          ' with a reported relative residual above cg_tol = 1e-6, 14 above 1e-4, the largest '
          '6.8e-3 at t = 46.8 (the runner warned 7 times; runs/<tag>/output.h5 '
          'series/cg_residual), mostly in pairs of consecutive steps; at d/dp 8, 6 steps up to '
-         '7.9e-6; the d/dp 6 runs and SDD at d/dp 18 none. Rerun with iteration counts (d/dp 8, '
-         'to t = 6.8), CG stopped after 9 iterations on its own residual at the two steps that '
-         'reported 4.9e-6; instrumenting jsph.ppe.solve_pressure there puts the whole excess on '
-         'the coupled rows of the PPE (no active row lacks a coupled neighbour, so the final '
-         'shift of the pressure to zero mean is not the cause): the true residual of the system '
-         'CG solved is 5x the tolerance its recurrence met. Why is not known (not resolved); '
-         "these runs' trajectories may carry that error at those steps."),
+         '7.9e-6; the d/dp 6 runs and SDD at d/dp 18 none. Cause, found after these runs and '
+         'fixed at 16fde93: a particle coupled to the rest only through a pair at the very edge '
+         'of the kernel support (at d/dp 8, t = 6.4: one pair of weight 5e-33 against row sums '
+         'of about 0.9) made the PPE nearly singular; its pressure came out at -9e10 and the '
+         'rounding of it left the true residual at 5e-6 after CG had met 1e-6 (and the next '
+         'step, warm-started from it, the same). jsph.ppe.assemble_ppe now cuts such rows loose '
+         '(row sum below 1e-8 of the largest: identity rows, their pairs dropped both ways); '
+         'rerun to t = 6.6 at d/dp 8 with the fix, the largest residual is 9.97e-7. The runs in '
+         'this table predate the fix, so their trajectories may carry that error at those steps '
+         '(not rerun).'),
     ],
     "ddd2_res8_cr64_midpoint": [
         "",
