@@ -324,9 +324,8 @@ def solve_pressure(A: PPEMatrix, b, p0, tol, maxiter, jacobi: bool = True, M=Non
         dp, _ = cg(matvec0, r, x0=jnp.zeros_like(r), tol=0.0, atol=tol * bnorm,
                    maxiter=maxiter, M=M)
         p = p + jax.lax.stop_gradient(dp)
-    free = active & ~A0.unit  # the coupled rows: their level is arbitrary, the identity rows' not
-    nfree = jnp.maximum(jnp.sum(free), 1)
-    p = jnp.where(free, p - jnp.sum(jnp.where(free, p, 0.0)) / nfree, jnp.where(active, p, 0.0))
+    # zero mean over the coupled rows (their level is arbitrary); identity rows keep their value
+    p = jnp.where(active, without_constants(A0, p), 0.0)
     res = jax.lax.stop_gradient(b - matvec(p))
     rel = jnp.linalg.norm(res) / jnp.where(bnorm > 0, bnorm, 1.0)
     return p, rel
