@@ -363,9 +363,7 @@ def run_case(
             state, nbrs = new_state, new_nbrs
             chunk += 1
             sel = {k: np.asarray(getattr(diag, k))[ran] for k in (
-                "t", "dt", "cg_residual", "cg_iterations", "visc_residual", "div_max", "u_max",
-                "n_reflected",
-                "body_x", "body_u", "body_theta", "body_omega")}
+                *io.SERIES, "body_x", "body_u", "body_theta", "body_omega")}
             io.append_series(h5, sel)
             done = float(state.t) >= t_end
             if chunk % frame_every == 0 or done:
