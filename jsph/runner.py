@@ -242,7 +242,8 @@ def frozen_diagnostics(state: State) -> Diagnostics:
 
 
 def state_to_arrays(state: State) -> dict:
-    return {f"state/{f.name}": np.asarray(getattr(state, f.name)) for f in dataclasses.fields(state)}
+    return {f"state/{f.name}": np.asarray(getattr(state, f.name))
+            for f in dataclasses.fields(state)}
 
 
 def arrays_to_state(arrays: dict) -> State:
