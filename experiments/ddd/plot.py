@@ -19,6 +19,7 @@ RES = os.path.join(HERE, "results")
 # Table 2 of the paper (DDD1, minimum gap (c - d)/d against c_r; first column chosen), via
 # ../shared/PARAMETERS.md; the c_r values lost their power of ten in extraction.
 TABLE2_CHOSEN_GAP = 0.0659
+PRESET_OFFSET = 0.02  # jsph.cases.ddd.DEFAULTS["x_offset"]
 
 # notes on particular runs, shown in their case's section when the run is in results/
 RUN_NOTES = {
@@ -73,8 +74,68 @@ def runs(name):
         out.append((info, data))
     for info, _ in out:  # runs without a scheme field predate the default midpoint scheme
         info.setdefault("scheme", "paper")
+        info.setdefault("x_offset", PRESET_OFFSET)  # nor an offset field: the preset's
     return sorted(out, key=lambda x: (x[0]["scheme"] != "paper", x[0]["repulsion"],
-                                      x[0]["resolution"]))
+                                      x[0]["resolution"], x[0]["x_offset"]))
+
+
+def preset_runs(rs):
+    """The runs with the preset offset of the upper disc (the offset ensemble aside)."""
+    return [(i, d) for i, d in rs if i["x_offset"] == PRESET_OFFSET]
+
+
+def offset_section(rs):
+    """Lines of the offset ensembles: for each scheme, c_r and d/dp run with two or more offsets
+    of the upper disc, the closest approach of each and the spread of its time."""
+    groups = {}
+    for info, _ in rs:
+        groups.setdefault((info["scheme"], info["repulsion"], info["resolution"]), []).append(info)
+    out = []
+    for (scheme, cr, res), infos in sorted(groups.items()):
+        if len(infos) < 2:
+            continue
+        infos = sorted(infos, key=lambda i: i["x_offset"])
+        ts = [i["t_min_gap"] for i in infos]
+        out += ["", f"Offset ensemble ({scheme}, c_r = {cr:g}, d/dp {res:g}, "
+                f"{infos[0]['n_particles']} particles): the upper disc's horizontal offset, "
+                "which breaks the left-right symmetry, varied:", "",
+                "| offset / d | min gap / d | min gap / dp | t(min gap) | kissing | tumbling | "
+                "steps | wall s |", "|---|---|---|---|---|---|---|---|"]
+        for i in infos:
+            out.append(f"| {i['x_offset']:g} | {i['min_gap_over_d']:.4f} | "
+                       f"{i['min_gap_over_dp']:.2f} | {i['t_min_gap']:.2f} | "
+                       f"{'yes' if i['kissing'] else 'no'} | {'yes' if i['tumbling'] else 'no'} "
+                       f"| {i['steps']} | {i['wall_seconds']:.0f} |")
+        kiss = sum(i["kissing"] for i in infos)
+        out += ["", f"Across the {len(infos)} offsets t(min gap) spans {min(ts):.2f}-{max(ts):.2f} "
+                f"(mean {np.mean(ts):.2f}); {kiss} of {len(infos)} kiss, "
+                f"{sum(i['tumbling'] for i in infos)} tumble."]
+    return out
+
+
+def offset_figure(name, rs):
+    """gap / dp against t for every run of an offset ensemble (<name>_offsets.png); False if the
+    case has none."""
+    groups = {}
+    for info, d in rs:
+        groups.setdefault((info["scheme"], info["repulsion"], info["resolution"]), []).append(
+            (info, d))
+    groups = {k: v for k, v in groups.items() if len(v) >= 2}
+    if not groups:
+        return False
+    fig, ax = plt.subplots(1, len(groups), figsize=(5 * len(groups), 3.8), squeeze=False)
+    for a, ((scheme, cr, res), members) in zip(ax[0], sorted(groups.items()), strict=True):
+        for info, d in sorted(members, key=lambda m: m[0]["x_offset"]):
+            a.plot(d[:, 0], d[:, 9] * res, label=f"offset {info['x_offset']:g} d")
+        a.axhline(2.0, color="k", lw=0.6, ls=":", label="kissing: 2 dp")
+        a.set(xlabel="t", ylabel="gap / dp", ylim=(-1, 12),
+              title=f"{name.upper()}, d/dp {res:g}, c_r = {cr:g}, {scheme}")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, f"{name}_offsets.png"), dpi=110)
+    plt.close(fig)
+    return True
 
 
 def resolution_section(rs):
@@ -168,8 +229,11 @@ def main():
              "`python experiments/ddd/plot.py`.", ""]
     summ_metrics = []
     summ_wall = 0.0
+    figures = ["`ddd1_history.png`, `ddd2_history.png` (y, u_y of both discs, gap)",
+               "`ddd1_snapshots.png`, `ddd2_snapshots.png`"]
     for name in ("ddd1", "ddd2"):
-        rs = runs(name)
+        every = runs(name)
+        rs = preset_runs(every)  # the tables, resolution study and figures: the preset offset
         if not rs:
             continue
         lines += [f"## {name.upper()}", "",
@@ -205,6 +269,7 @@ def main():
                           f"{'yes' if old['kissing'] else 'no'}, "
                           f"{'yes' if old['tumbling'] else 'no'})."]
         lines += resolution_section(rs)
+        lines += offset_section(every)
         for tag, note in RUN_NOTES.items():
             if any(i["tag"] == tag for i, _ in rs):
                 lines += note
@@ -279,10 +344,11 @@ def main():
             "Fortes et al. 1987 and Glowinski et al. 2001", float(chosen["kissing"] and
                                                                   chosen["tumbling"]),
             bool(chosen["kissing"] and chosen["tumbling"]), **common))
-        summ_wall += sum(i["wall_seconds"] for i, _ in rs)
+        summ_wall += sum(i["wall_seconds"] for i, _ in every)
+        if offset_figure(name, every):
+            figures.append(f"`{name}_offsets.png` (gap against t per offset)")
     lines += calibration_section()
-    lines += ["Figures: `ddd1_history.png`, `ddd2_history.png` (y, u_y of both discs, gap), "
-              "`ddd1_snapshots.png`, `ddd2_snapshots.png`."]
+    lines += ["Figures: " + ", ".join(figures) + "."]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     if summ_metrics:

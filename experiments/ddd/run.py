@@ -1,7 +1,8 @@
 """DDD experiment: two discs settling one above the other, drafting-kissing-tumbling (paper section
 3.2, Figs. 4-6, Table 2).
 
-Usage: python experiments/ddd/run.py [ddd1|ddd2|all] [--res R] [--cr 0.1,0.5,2] [--resume]
+Usage: python experiments/ddd/run.py [ddd1|ddd2|all] [--res R] [--cr 0.1,0.5,2] [--offset 0.02]
+       [--resume]
 then   python experiments/ddd/plot.py
 float64, CPU. Per run it records y(t), u_y(t) of both discs and the minimum surface gap
 (|x_1 - x_2| - d) / d; "kissing" is a gap below 2 dp, "tumbling" that after the closest approach the
@@ -34,14 +35,17 @@ T_END = {"ddd1": 80.0, "ddd2": 26.0}  # DDD2: both discs reach the bottom wall n
 
 
 def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
-        resume=False):
+        resume=False, offset=ddd.DEFAULTS["x_offset"]):
     """One run into runs/<tag>; ``resume`` continues it from its last checkpoint (the wall time
-    of the earlier invocations, kept in runs/<tag>/wall_seconds.txt, is added)."""
-    tag = f"{name}_res{resolution:g}_cr{cr:g}{scheme_tag(scheme)}"
+    of the earlier invocations, kept in runs/<tag>/wall_seconds.txt, is added). ``offset``: the
+    upper disc's horizontal offset in d (the preset 0.02 leaves it out of the tag)."""
+    off = "" if offset == ddd.DEFAULTS["x_offset"] else f"_off{offset:g}"
+    tag = f"{name}_res{resolution:g}_cr{cr:g}{scheme_tag(scheme)}{off}"
     num = scheme_numerics(scheme)
     build = ddd.build_ddd1 if name == "ddd1" else ddd.build_ddd2
     t_end = T_END[name] if t_end is None else t_end
-    case = build(resolution=resolution, repulsion=cr, numerics=num, t_end=t_end)
+    case = build(resolution=resolution, repulsion=cr, numerics=num, t_end=t_end,
+                 x_offset=offset)
     out = os.path.join(RUNS, tag)
     wall_file = os.path.join(out, "wall_seconds.txt")
     before = float(open(wall_file).read()) if resume and os.path.exists(wall_file) else 0.0
@@ -73,7 +77,8 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
     # vertical (the pair falls side by side or the upper disc overtakes)
     tumbled = bool(np.any(np.abs(x[k:, 1] - x[k:, 0]) > np.abs(y[k:, 1] - y[k:, 0])))
     info = {"tag": tag, "case": name, "resolution": resolution, "repulsion": cr,
-            "scheme": scheme, "n_particles": case.n, "steps": int(len(t)), "t_end": float(t[-1]),
+            "scheme": scheme, "x_offset": offset, "n_particles": case.n, "steps": int(len(t)),
+            "t_end": float(t[-1]),
             "wall_seconds": wall, "min_gap_over_d": float(gap[k]),
             "min_gap_over_dp": float(gap[k] / dp), "t_min_gap": float(t[k]),
             "kissing": bool(gap[k] < 2 * dp), "tumbling": tumbled,
@@ -105,13 +110,16 @@ def main(argv=None):
     p.add_argument("--analyse-only", action="store_true")
     p.add_argument("--resume", action="store_true",
                    help="continue each run from its last checkpoint (runs/<tag>/checkpoint.npz)")
+    p.add_argument("--offset", default=str(ddd.DEFAULTS["x_offset"]),
+                   help="upper disc's horizontal offset(s) in d, comma-separated (preset 0.02)")
     p.add_argument("--scheme", default="midpoint", choices=SCHEMES,
                    help="midpoint: the default Numerics; paper: jsph.config.paper_numerics")
     a = p.parse_args(argv)
     crs = [float(c) for c in a.cr.split(",")]
     for name in (("ddd1", "ddd2") if a.what == "all" else (a.what,)):
         for cr in crs:
-            one(name, a.res, cr, a.t_end, a.analyse_only, a.scheme, a.resume)
+            for off in (float(o) for o in a.offset.split(",")):
+                one(name, a.res, cr, a.t_end, a.analyse_only, a.scheme, a.resume, off)
 
 
 if __name__ == "__main__":
