@@ -30,10 +30,18 @@ RUN_NOTES = {
          '5.31; results/ddd1_res8_cr4_midpoint.csv), to the left although the 0.02 d offset that'
          ' breaks the symmetry is to the right, so the pair tumble from a wider approach (0.36 '
          'd, 2.9 dp, at t = 27.3). At d/dp 6 and 11 the upper disc stays in line until it kisses'
-         ' (0.096 d at t = 26.7 and 0.036 d at t = 29.1). Our reading, not checked: at d/dp 8 '
-         "the particle lattice's own asymmetry about the discs' axis outweighs the offset. After"
+         ' (0.096 d at t = 26.7 and 0.036 d at t = 29.1). We first read this as the particle '
+         "lattice's own asymmetry outweighing the offset; the mirror test of DDD2 at d/dp 8 "
+         '(below) speaks against that: there the upper disc leaves the wake on the side opposite '
+         'its offset for either sign of it (DDD1 itself was not mirrored). After'
          ' tumbling the three settle at nearly the same speeds (u_y of the lower and upper disc '
-         'at t = 80: -0.186 / -0.209, -0.186 / -0.213, -0.176 / -0.205 at d/dp 6, 8, 11).'),
+         'at t = 80: -0.186 / -0.209, -0.186 / -0.213, -0.176 / -0.205 at d/dp 6, 8, 11). The '
+         'd/dp 8 row is the rerun of 2026-12-18 with the PPE fix below: the same path as the run '
+         'before the fix (minimum gap 0.3581 d at t = 27.37 against 0.3586 d at t = 27.34; the '
+         'disc centres within 0.03 d of it over the whole run, u_y at t = 80 within 0.0004), so '
+         'the sideways drift does not come from the pressure residuals. Its wall time (2374 s '
+         'against 665 s for the first run) was taken on the CPU shared with a test run and with '
+         'the run stopped for 4 minutes during a benchmark, so it is not a speed figure.'),
         "",
         ('Pressure solves at d/dp 11 (39912 particles, multigrid CG): 43 of the 1955 steps ended'
          ' with a reported relative residual above cg_tol = 1e-6, 14 above 1e-4, the largest '
@@ -46,9 +54,10 @@ RUN_NOTES = {
          'rounding of it left the true residual at 5e-6 after CG had met 1e-6 (and the next '
          'step, warm-started from it, the same). jsph.ppe.assemble_ppe now cuts such rows loose '
          '(row sum below 1e-8 of the largest: identity rows, their pairs dropped both ways); '
-         'rerun to t = 6.6 at d/dp 8 with the fix, the largest residual is 9.97e-7. The runs in '
-         'this table predate the fix, so their trajectories may carry that error at those steps '
-         '(not rerun).'),
+         'rerun with the fix to t = 80 at d/dp 8, every one of the 912 solves met cg_tol (the '
+         'largest residual 9.999e-7). The d/dp 6 and 11 runs predate the fix, so their '
+         'trajectories may carry that error at those steps (not rerun; at d/dp 8 it changed the '
+         'minimum gap by 0.0005 d).'),
     ],
     "ddd2_res8_cr64_midpoint": [
         "",
@@ -58,8 +67,20 @@ RUN_NOTES = {
          'at t = 19.6 near the bottom, 2.0 dp apart (no kissing by the 2 dp rule); at d/dp 6 the'
          ' upper disc stays in the wake, kisses at t = 9.2 and tumbles. At Rep 391 the drafting '
          'path depends on small disturbances (the 0.02 d offset that breaks the symmetry, the '
-         'particle lattice), so one run per resolution gives no converged DKT time here; an '
-         'ensemble of offsets would be needed (not run).'),
+         'particle lattice), so one run per resolution gives no converged DKT time here.'),
+        "",
+        ('Mirror test (results/ddd2_res8_cr64_midpoint_off-0.02.*, 2026-12-18, 1481 s on the '
+         'CPU shared with short analysis scripts): the same run with the upper disc offset 0.02 '
+         'd to the left instead of the right. Up to t = 8 it is the mirror image of the preset '
+         'run (8 - x of its discs within 0.06 d of the x of the preset run\'s, y within 0.05 d): '
+         'the upper disc leaves the wake on the side opposite its offset, so the offset, not '
+         'the lattice, sets that direction. From t = 10 on the two part: the upper disc swings '
+         'back across the axis at other times (8 - x = 4.45 against x = 4.07 at t = 14), the '
+         'gap does not fall below its early 7.4 dp (t = 5.6) until the lower disc is at the '
+         'bottom (against 2.05 dp at t = 19.6 in the preset run), and the pair end apart there '
+         '(0.42 d at t = 26, where the run ends; no kissing). '
+         'Differences at the level of rounding (the summation order is not mirror-symmetric) '
+         'grow into a different path at Rep 391 within about 10 time units.'),
     ],
 }
 
@@ -128,7 +149,7 @@ def offset_figure(name, rs):
         for info, d in sorted(members, key=lambda m: m[0]["x_offset"]):
             a.plot(d[:, 0], d[:, 9] * res, label=f"offset {info['x_offset']:g} d")
         a.axhline(2.0, color="k", lw=0.6, ls=":", label="kissing: 2 dp")
-        a.set(xlabel="t", ylabel="gap / dp", ylim=(-1, 12),
+        a.set(xlabel="t", ylabel="gap / dp", ylim=(-1, 16),
               title=f"{name.upper()}, d/dp {res:g}, c_r = {cr:g}, {scheme}")
         a.grid(alpha=0.3)
         a.legend(fontsize=7)

@@ -48,11 +48,12 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
                  x_offset=offset)
     out = os.path.join(RUNS, tag)
     wall_file = os.path.join(out, "wall_seconds.txt")
-    before = float(open(wall_file).read()) if resume and os.path.exists(wall_file) else 0.0
+    recorded = float(open(wall_file).read()) if os.path.exists(wall_file) else None
+    before = recorded if resume and recorded is not None else 0.0
     t0 = time.perf_counter()
     stopped = None
-    if analyse_only:  # an earlier run's output (wall time unknown: -1)
-        stopped = "analysed from an earlier run's output"
+    if analyse_only:  # an earlier run's output (its recorded wall time, else unknown: -1)
+        stopped = None if recorded is not None else "analysed from an earlier run's output"
     else:
         try:
             run_case(case, num, out, t_end=t_end, steps_per_chunk=25, frame_every=8,
@@ -63,7 +64,10 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
             os.makedirs(out, exist_ok=True)
             with open(wall_file, "w") as fh:
                 fh.write(repr(before + time.perf_counter() - t0))
-    wall = before + time.perf_counter() - t0 if not analyse_only else -1.0
+    if analyse_only:
+        wall = recorded if recorded is not None else -1.0
+    else:
+        wall = before + time.perf_counter() - t0
     d = io.read_output(os.path.join(out, "output.h5"))
     t = d["bodies/t"]
     x, y = d["bodies/x"], d["bodies/y"]
