@@ -82,6 +82,15 @@ RUN_NOTES = {
          'Differences at the level of rounding (the summation order is not mirror-symmetric) '
          'grow into a different path at Rep 391 within about 10 time units.'),
     ],
+    "ddd2_res6_cr64_midpoint_off0.04": [
+        "",
+        ("The offset ensembles side by side: at d/dp 6 the drafting, kissing and tumbling "
+         "hardly depend on the offset (offsets 0.005, 0.02, 0.04 d: closest approach at t = "
+         "8.96-9.18, 0.45-0.55 dp, every run kisses and tumbles; the 0.005 and 0.04 d runs of "
+         "2026-12-18 on the idle CPU, 264 and 213 s); at d/dp 8 the upper disc leaves the wake "
+         "before it can kiss, for either sign of the offset. Which of the two behaviours the "
+         "converged solution has, finer runs must tell."),
+    ],
 }
 
 
@@ -117,13 +126,13 @@ def offset_section(rs):
             continue
         infos = sorted(infos, key=lambda i: i["x_offset"])
         ts = [i["t_min_gap"] for i in infos]
-        out += ["", f"Offset ensemble ({scheme}, c_r = {cr:g}, d/dp {res:g}, "
-                f"{infos[0]['n_particles']} particles): the upper disc's horizontal offset, "
-                "which breaks the left-right symmetry, varied:", "",
-                "| offset / d | min gap / d | min gap / dp | t(min gap) | kissing | tumbling | "
-                "steps | wall s |", "|---|---|---|---|---|---|---|---|"]
+        out += ["", f"Offset ensemble ({scheme}, c_r = {cr:g}, d/dp {res:g}): the upper disc's "
+                "horizontal offset, which breaks the left-right symmetry, varied (the disc's "
+                "particle count follows the lattice it is cut from):", "",
+                "| offset / d | particles | min gap / d | min gap / dp | t(min gap) | kissing | "
+                "tumbling | steps | wall s |", "|---|---|---|---|---|---|---|---|---|"]
         for i in infos:
-            out.append(f"| {i['x_offset']:g} | {i['min_gap_over_d']:.4f} | "
+            out.append(f"| {i['x_offset']:g} | {i['n_particles']} | {i['min_gap_over_d']:.4f} | "
                        f"{i['min_gap_over_dp']:.2f} | {i['t_min_gap']:.2f} | "
                        f"{'yes' if i['kissing'] else 'no'} | {'yes' if i['tumbling'] else 'no'} "
                        f"| {i['steps']} | {i['wall_seconds']:.0f} |")
@@ -292,7 +301,7 @@ def main():
         lines += resolution_section(rs)
         lines += offset_section(every)
         for tag, note in RUN_NOTES.items():
-            if any(i["tag"] == tag for i, _ in rs):
+            if any(i["tag"] == tag for i, _ in every):
                 lines += note
         if name == "ddd1":
             lines += ["", f"Paper Table 2 (d/dp = 14.5): the chosen c_r gives a minimum gap of "
