@@ -88,8 +88,17 @@ RUN_NOTES = {
          "hardly depend on the offset (offsets 0.005, 0.02, 0.04 d: closest approach at t = "
          "8.96-9.18, 0.45-0.55 dp, every run kisses and tumbles; the 0.005 and 0.04 d runs of "
          "2026-12-18 on the idle CPU, 264 and 213 s); at d/dp 8 the upper disc leaves the wake "
-         "before it can kiss, for either sign of the offset. Which of the two behaviours the "
-         "converged solution has, finer runs must tell."),
+         "before it can kiss, for either sign of the offset."),
+    ],
+    "ddd2_res11_cr64_midpoint": [
+        "",
+        ("DDD2 at d/dp 11 (26140 particles, 2026-12-18) ran to t = 13.1 of 26 only (stopped at "
+         "the session's end; near contact a step took about 10 s). It behaves like d/dp 6, not "
+         "like d/dp 8: the upper disc stays in the wake (x = 4.02-4.03 to t = 9), closes in and "
+         "kisses at t = 10.27 (0.28 dp, 0.025 d; d/dp 6: t = 9.18, 0.55 dp), and by t = 13.1 "
+         "the line of centres has turned 28 degrees from the vertical, so 'tumbling: no' in "
+         "the tables means not yet. As in DDD1, d/dp 8 is the odd one out; with the d/dp 11 run "
+         "incomplete and d/dp 8 on another path, no order or extrapolated value follows."),
     ],
 }
 

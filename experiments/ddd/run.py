@@ -70,6 +70,9 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
         wall = before + time.perf_counter() - t0
     d = io.read_output(os.path.join(out, "output.h5"))
     t = d["bodies/t"]
+    if analyse_only and stopped is None and t[-1] < t_end - 1e-6:
+        stopped = (f"interrupted at t = {t[-1]:.4g} before t_end = {t_end:g} (analysed from its "
+                   "output; python experiments/ddd/run.py ... --resume continues it)")
     x, y = d["bodies/x"], d["bodies/y"]
     u, v = d["bodies/u"], d["bodies/v"]
     sep = np.hypot(x[:, 0] - x[:, 1], y[:, 0] - y[:, 1])
