@@ -13,13 +13,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from jsph import summary  # noqa: E402
+from jsph.cases.ddd import DEFAULTS  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
 # Table 2 of the paper (DDD1, minimum gap (c - d)/d against c_r; first column chosen), via
 # ../shared/PARAMETERS.md; the c_r values lost their power of ten in extraction.
 TABLE2_CHOSEN_GAP = 0.0659
-PRESET_OFFSET = 0.02  # jsph.cases.ddd.DEFAULTS["x_offset"]
+PRESET_OFFSET = DEFAULTS["x_offset"]
 
 # notes on particular runs, shown in their case's section when the run is in results/
 RUN_NOTES = {
@@ -78,9 +79,10 @@ RUN_NOTES = {
          'back across the axis at other times (8 - x = 4.45 against x = 4.07 at t = 14), the '
          'gap does not fall below its early 7.4 dp (t = 5.6) until the lower disc is at the '
          'bottom (against 2.05 dp at t = 19.6 in the preset run), and the pair end apart there '
-         '(0.42 d at t = 26, where the run ends; no kissing). '
-         'Differences at the level of rounding (the summation order is not mirror-symmetric) '
-         'grow into a different path at Rep 391 within about 10 time units.'),
+         '(0.42 d at t = 26, where the run ends; no kissing). What starts the parting was not '
+         'measured (candidates: rounding in sums whose order is not mirror-symmetric, or a '
+         'start that is not exactly mirror-symmetric); at Rep 391 it grows into a different '
+         'path within about 10 time units.'),
     ],
     "ddd2_res6_cr64_midpoint_off0.04": [
         "",
@@ -123,17 +125,23 @@ def preset_runs(rs):
     return [(i, d) for i, d in rs if i["x_offset"] == PRESET_OFFSET]
 
 
-def offset_section(rs):
-    """Lines of the offset ensembles: for each scheme, c_r and d/dp run with two or more offsets
-    of the upper disc, the closest approach of each and the spread of its time."""
+def offset_groups(rs):
+    """The offset ensembles: {(scheme, c_r, d/dp): [(info, data), ...] by offset} for every
+    scheme, c_r and d/dp run with two or more offsets of the upper disc."""
     groups = {}
-    for info, _ in rs:
-        groups.setdefault((info["scheme"], info["repulsion"], info["resolution"]), []).append(info)
+    for info, d in rs:
+        groups.setdefault((info["scheme"], info["repulsion"], info["resolution"]), []).append(
+            (info, d))
+    return {k: sorted(v, key=lambda m: m[0]["x_offset"]) for k, v in sorted(groups.items())
+            if len(v) >= 2}
+
+
+def offset_section(rs):
+    """Lines of the offset ensembles: the closest approach of each member and the spread of its
+    time."""
     out = []
-    for (scheme, cr, res), infos in sorted(groups.items()):
-        if len(infos) < 2:
-            continue
-        infos = sorted(infos, key=lambda i: i["x_offset"])
+    for (scheme, cr, res), members in offset_groups(rs).items():
+        infos = [i for i, _ in members]
         ts = [i["t_min_gap"] for i in infos]
         out += ["", f"Offset ensemble ({scheme}, c_r = {cr:g}, d/dp {res:g}): the upper disc's "
                 "horizontal offset, which breaks the left-right symmetry, varied (the disc's "
@@ -155,16 +163,12 @@ def offset_section(rs):
 def offset_figure(name, rs):
     """gap / dp against t for every run of an offset ensemble (<name>_offsets.png); False if the
     case has none."""
-    groups = {}
-    for info, d in rs:
-        groups.setdefault((info["scheme"], info["repulsion"], info["resolution"]), []).append(
-            (info, d))
-    groups = {k: v for k, v in groups.items() if len(v) >= 2}
+    groups = offset_groups(rs)
     if not groups:
         return False
     fig, ax = plt.subplots(1, len(groups), figsize=(5 * len(groups), 3.8), squeeze=False)
-    for a, ((scheme, cr, res), members) in zip(ax[0], sorted(groups.items()), strict=True):
-        for info, d in sorted(members, key=lambda m: m[0]["x_offset"]):
+    for a, ((scheme, cr, res), members) in zip(ax[0], groups.items(), strict=True):
+        for info, d in members:
             a.plot(d[:, 0], d[:, 9] * res, label=f"offset {info['x_offset']:g} d")
         a.axhline(2.0, color="k", lw=0.6, ls=":", label="kissing: 2 dp")
         a.set(xlabel="t", ylabel="gap / dp", ylim=(-1, 16),
