@@ -214,9 +214,9 @@ def test_light_carry_checkpointing_gives_the_same_gradient_with_less_memory():
     v0 = jnp.asarray(10.0)
     out = {}
     for light in (True, False):
-        g = jax.jit(jax.value_and_grad(make_loss(light), has_aux=True))
-        mem = g.lower(v0).compile().memory_analysis()
-        (val, nb), grad = g(v0)
+        g = jax.jit(jax.value_and_grad(make_loss(light), has_aux=True)).lower(v0).compile()
+        mem = g.memory_analysis()
+        (val, nb), grad = g(v0)  # the compiled program itself: no second compile
         out[light] = (float(val), float(grad), nb, mem.temp_size_in_bytes)
     (vl, gl, nbl, ml), (vh, gh, nbh, mh) = out[True], out[False]
     # the list was rebuilt during the run, so the replays really had to rebuild a moved list

@@ -91,9 +91,9 @@ def test_gradient_through_the_implicit_solve_matches_finite_differences():
         return 100.0 * s.body_u[0, 1] + s.body_x[0, 1]
 
     x0 = jnp.asarray(10.0)
-    gv = float(jax.jit(jax.grad(loss))(x0))
-    fl = jax.jit(loss)
-    fd = float((fl(x0 + 1e-3) - fl(x0 - 1e-3)) / 2e-3)
+    vg = jax.jit(jax.value_and_grad(loss))  # primal values from the same program: one compile
+    gv = float(vg(x0)[1])
+    fd = float((vg(x0 + 1e-3)[0] - vg(x0 - 1e-3)[0]) / 2e-3)
     jv = float(jax.jit(lambda x: jax.jvp(loss, (x,), (jnp.ones_like(x),))[1])(x0))
     assert abs(gv - fd) <= 1e-3 * abs(fd), (gv, fd)
     assert abs(gv - jv) <= 1e-5 * abs(jv), (gv, jv)

@@ -52,6 +52,29 @@ def l2_error(y, ux, t):
                 linf=float(np.max(np.abs(err)) / peak), peak_analytic=peak)
 
 
+# Taylor-Green problem (issue 14): unit periodic box, u = (-cos 2 pi x sin 2 pi y,
+# sin 2 pi x cos 2 pi y) exp(-8 pi^2 t / Re) (Taylor & Green 1937), started exact on the lattice
+# (i + 1/2) dx; peak speed 1 and box side 1, so Re = 1 / nu.
+TGV_RE = 100.0
+
+
+def tgv_errors(r, u, t, re=TGV_RE):
+    """Velocity errors of a Taylor-Green state against the exact field at each particle's
+    position (wrapped into the unit box) and at the run's own final time t:
+    l2 = sqrt(sum |u - u_exact|^2 / sum |u_exact|^2) (what compare.py interpolates),
+    peak_error = max |u| / exp(-8 pi^2 t / Re) - 1, ke_ratio = sum |u|^2 / sum |u_exact|^2.
+    The same measures as experiments/taylor_green/run.py."""
+    import numpy as np
+
+    r = np.mod(np.asarray(r, dtype=float)[:, :2], 1.0)
+    u = np.asarray(u, dtype=float)[:, :2]
+    ex = _AN.taylor_green_velocity(r, t, re)
+    dec = float(_AN.taylor_green_decay(t, re))
+    return dict(l2=float(np.sqrt(np.sum((u - ex) ** 2) / np.sum(ex**2))),
+                peak_error=float(np.max(np.linalg.norm(u, axis=1)) / dec - 1.0),
+                ke_ratio=float(np.sum(u**2) / np.sum(ex**2)), re=re)
+
+
 def loadavg():
     return list(os.getloadavg())
 

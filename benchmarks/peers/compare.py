@@ -1,4 +1,6 @@
-"""Side-by-side time-to-solution of jsph, jax-sph 0.1.0 and PySPH on plane Poiseuille start-up.
+"""Side-by-side time-to-solution of jsph, jax-sph 0.1.0 and PySPH on plane Poiseuille start-up
+(``--problem poiseuille``, the default) and on the Taylor-Green vortex at Re = 100
+(``--problem tgv``).
 
 Runs each driver (run_jsph.py, run_jaxsph.py, run_pysph.py) in its own virtual environment, one
 after the other (never concurrently), under ``nice -n 15``, for the chosen resolutions (particles
@@ -19,6 +21,7 @@ Usage:
   python benchmarks/peers/compare.py                       # resolutions 20,30,40, t_end 0.2
   python benchmarks/peers/compare.py --resolutions 20 --only jsph,scan --out /tmp/x.json
   python benchmarks/peers/compare.py --table-from benchmarks/results/peers_cpu2core.json
+  python benchmarks/peers/compare.py --problem tgv        # resolutions 25,50, t_end 1
 Set-up of the venvs: benchmarks/peers/setup_peers.sh.
 """
 
@@ -38,12 +41,33 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 PEERS = os.environ.get("PEERS_DIR", "/work/peers")
 VENVS = {
-    "jsph": os.environ.get("JSPH_VENV", "/work/venv"),
+    "jsph": os.path.abspath(os.environ.get("JSPH_VENV", "/work/venv")),
     "jax-sph": os.path.join(PEERS, "venv-jaxsph"),
     "pysph": os.path.join(PEERS, "venv-pysph"),
 }
 
 # (label, code, script, extra args, env, largest resolution run (None: all))
+TGV_VARIANTS = [
+    ("jsph", "jsph", "run_jsph.py", [], {}, None),  # default Numerics (midpoint scheme)
+    ("jsph paper", "jsph", "run_jsph.py", ["--set", "time_scheme=paper"], {}, None),
+    # jax-sph: cases/tgv.yaml as it stands (tvf 0), and with the transport velocity on
+    # (tvf 1, as its validation/tgv2d.sh runs it)
+    ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
+    ("jax-sph TVF (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python", "--tvf", "1"],
+     {}, None),
+    ("jax-sph TVF (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan", "--tvf", "1"], {},
+     None),
+    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
+    ("pysph SISPH serial", "pysph", "run_pysph.py", ["--scheme", "sisph"], {}, None),
+    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, None),
+    ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, None),
+]
+PROBLEM_DEFAULTS = {  # resolutions, extra jsph resolutions, t_end, output file
+    "poiseuille": ("20,30,40", "10,14", 0.2, "peers_cpu2core.json"),
+    "tgv": ("25,50", "10,12,16", 1.0, "peers_tgv_cpu2core.json"),
+}
 VARIANTS = [
     ("jsph", "jsph", "run_jsph.py", [], {}, None),
     # beyond the paper: Crank-Nicolson viscous step, dt from the advective / force limits only
@@ -79,7 +103,8 @@ def run_one(label, code, script, extra, env_extra, res, args, tmp):
     stem = label.replace(" ", "_").replace("(", "").replace(")", "")
     out = os.path.join(tmp, f"{stem}_{res}.json")
     cmd = ["nice", "-n", "15", py(code), os.path.join(HERE, script), "--resolution", str(res),
-           "--length", str(args.length), "--t-end", str(args.t_end), "--out", out, *extra]
+           "--length", str(args.length), "--t-end", str(args.t_end), "--out", out,
+           "--problem", args.problem, *extra]
     env = dict(os.environ, **env_extra)
     env.pop("PYTHONPATH", None)
     print(f"--> {label} R={res}: {' '.join(cmd[3:])}", flush=True)
@@ -105,19 +130,35 @@ def run_one(label, code, script, extra, env_extra, res, args, tmp):
     return rec
 
 
+def run_best(label, code, script, extra, env_extra, res, args, tmp):
+    """``run_one`` repeated ``args.repeat`` times; the record of the fastest run (compile and
+    timed part are taken from the same run), with every repetition's seconds listed."""
+    recs = [run_one(label, code, script, extra, env_extra, res, args, tmp)
+            for _ in range(max(1, args.repeat))]
+    ok = [r for r in recs if r.get("ok")]
+    if not ok:
+        return recs[0]
+    best = dict(min(ok, key=lambda r: r["wall_seconds"]))
+    best.update(repeats=len(recs), repeats_ok=len(ok),
+                wall_seconds_all=[r["wall_seconds"] for r in ok],
+                compile_seconds_all=[r["compile_seconds"] for r in ok],
+                compile_seconds_min=min(r["compile_seconds"] for r in ok))
+    return best
+
+
 def interp_time(jsph_runs, err):
     """jsph seconds at error ``err``: piecewise-linear in (log err, log seconds); None outside."""
     import math
 
     pts = sorted((r["l2"], r["wall_seconds"]) for r in jsph_runs)
-    for (e0, t0), (e1, t1) in zip(pts, pts[1:]):
+    for (e0, t0), (e1, t1) in zip(pts, pts[1:], strict=False):
         if e0 <= err <= e1 and e1 > e0:
             w = (math.log(err) - math.log(e0)) / (math.log(e1) - math.log(e0))
             return math.exp(math.log(t0) + w * (math.log(t1) - math.log(t0)))
     return None
 
 
-BASELINES = ("jsph", "jsph implicit")  # each peer's ratios are given against both
+BASELINES = ("jsph", "jsph implicit", "jsph paper")  # each peer is also rated against those run
 
 
 def ratios(runs, base="jsph"):
@@ -138,10 +179,16 @@ def ratios(runs, base="jsph"):
                 peer_particle_steps_per_second=r["particle_steps_per_second"],
                 jsph_particle_steps_per_second=j["particle_steps_per_second"]))
         tj = interp_time(list(jsph.values()), r["l2"]) if len(jsph) >= 2 else None
+        # conservative: the fastest measured baseline run whose error is at most the peer's (no
+        # interpolation, so a non-monotone error curve cannot flatter the baseline)
+        better = [j["wall_seconds"] for j in jsph.values() if j["l2"] <= r["l2"]]
+        tb = min(better) if better else None
         out["same_error"].append(dict(
             peer=r["label"], resolution=r["resolution"], peer_l2=r["l2"],
             peer_seconds=r["wall_seconds"], jsph_seconds_at_peer_l2=tj,
-            ratio=(r["wall_seconds"] / tj) if tj else None))
+            ratio=(r["wall_seconds"] / tj) if tj else None,
+            jsph_seconds_fastest_at_most_peer_l2=tb,
+            ratio_conservative=(r["wall_seconds"] / tb) if tb else None))
     return out
 
 
@@ -149,7 +196,8 @@ def table(runs, rat, rat_more=()):
     """The run table (``vs jsph``: against the explicit jsph runs) and the same-error ratios
     against ``rat`` and each of ``rat_more`` (other baselines)."""
     hdr = (f"{'run':24s} {'R':>3s} {'N':>6s} {'steps':>6s} {'wall s':>8s} {'compile s':>9s} "
-           f"{'t/wall s':>8s} {'pst/s':>9s} {'L2 err':>9s} {'load1 b->a':>11s} {'vs jsph':>8s}")
+           f"{'t/wall s':>8s} {'pst/s':>9s} {'L2 err':>9s} {'load1 b->a':>11s} {'vs jsph':>8s}"
+           + (f" {'peak err':>9s}" if any("peak_error" in r for r in runs) else ""))
     lines = [hdr, "-" * len(hdr)]
     same = {(x["peer"], x["resolution"]): x["ratio"] for x in rat["same_resolution"]}
     for r in runs:
@@ -163,7 +211,8 @@ def table(runs, rat, rat_more=()):
             f"{r['wall_seconds']:8.2f} {r['compile_seconds']:9.1f} "
             f"{r['sim_time_per_wall_second']:8.4f} {r['particle_steps_per_second']:9.3g} "
             f"{r['l2']:9.2e} {r['load_before'][0]:5.2f}->{r['load_after'][0]:<5.2f} "
-            + (f"{ratio:8.2f}" if ratio else f"{'':8s}"))
+            + (f"{ratio:8.2f}" if ratio else f"{'':8s}")
+            + (f" {100 * r['peak_error']:+8.2f}%" if "peak_error" in r else ""))
     for rr in (rat, *rat_more):
         if not rr["same_error"]:
             continue
@@ -171,39 +220,60 @@ def table(runs, rat, rat_more=()):
         lines.append("")
         lines.append(f"same-error ratio (peer s / {base} s interpolated to the peer's L2):")
         for x in rr["same_error"]:
+            cons = x.get("ratio_conservative")
             lines.append(f"  {x['peer']:24s} R={x['resolution']:3d} L2 {x['peer_l2']:.2e}: "
-                         + (f"{x['ratio']:.2f}" if x["ratio"] else f"outside {base}'s error range"))
+                         + (f"{x['ratio']:.2f}" if x["ratio"] else f"outside {base}'s error range")
+                         + (f"   (fastest {base} run with L2 <= the peer's: {cons:.2f})"
+                            if cons else ""))
     return "\n".join(lines)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--resolutions", default="20,30,40")
-    ap.add_argument("--length", type=float, default=1.0)
-    ap.add_argument("--t-end", type=float, default=0.2)
-    ap.add_argument("--jsph-extra", default="10,14",
+    ap.add_argument("--problem", choices=tuple(PROBLEM_DEFAULTS), default="poiseuille")
+    ap.add_argument("--resolutions", default=None, help="default 20,30,40 (tgv: 25,50)")
+    ap.add_argument("--length", type=float, default=1.0, help="channel length (poiseuille)")
+    ap.add_argument("--t-end", type=float, default=None, help="default 0.2 (tgv: 1)")
+    ap.add_argument("--jsph-extra", default=None,
                     help="extra (coarser) jsph-only resolutions, so that the same-error "
-                    "interpolation brackets the peers' larger errors")
+                    "interpolation brackets the peers' larger errors (default 10,14; tgv "
+                    "10,12,16)")
     ap.add_argument("--omp-max", type=int, default=20,
                     help="largest resolution for the PySPH OpenMP variants (slow when loaded)")
     ap.add_argument("--only", default=None,
                     help="comma-separated labels substrings to run (default: all variants)")
     ap.add_argument("--timeout", type=int, default=330, help="seconds per single run")
-    ap.add_argument("--out", default=os.path.join(REPO, "benchmarks", "results",
-                                                  "peers_cpu2core.json"))
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per configuration; the table keeps the fastest (minimum) run")
+    ap.add_argument("--out", default=None,
+                    help="default benchmarks/results/peers_cpu2core.json (tgv: "
+                    "peers_tgv_cpu2core.json)")
     ap.add_argument("--table-from", default=None, metavar="JSON",
                     help="only reprint the table of an existing result file")
+    ap.add_argument("--recompute-ratios", action="store_true",
+                    help="with --table-from: recompute the ratios from its runs and save them")
     args = ap.parse_args(argv)
     if args.table_from:
         with open(args.table_from) as f:
             d = json.load(f)
+        if args.recompute_ratios:  # ratios from the stored runs with this version's rules
+            d["ratios"] = ratios(d["runs"])
+            d["ratios_more"] = [ratios(d["runs"], b) for b in BASELINES[1:]
+                                if any(r["label"] == b for r in d["runs"])]
+            with open(args.table_from, "w") as f:
+                json.dump(d, f, indent=2)
         print(table(d["runs"], d["ratios"], d.get("ratios_more", ())))
         return
+    d_res, d_extra, d_t, d_out = PROBLEM_DEFAULTS[args.problem]
+    args.resolutions = args.resolutions or d_res
+    args.jsph_extra = args.jsph_extra if args.jsph_extra is not None else d_extra
+    args.t_end = args.t_end if args.t_end is not None else d_t
+    args.out = args.out or os.path.join(REPO, "benchmarks", "results", d_out)
     resolutions = [int(x) for x in args.resolutions.split(",") if x.strip()]
-    variants = VARIANTS
+    variants = TGV_VARIANTS if args.problem == "tgv" else VARIANTS
     if args.only:
         keys = [k.strip() for k in args.only.split(",")]
-        variants = [v for v in VARIANTS if any(k in v[0] for k in keys)]
+        variants = [v for v in variants if any(k in v[0] for k in keys)]
 
     started = datetime.datetime.now(datetime.timezone.utc).isoformat()
     load_start = list(os.getloadavg())
@@ -212,32 +282,43 @@ def main(argv=None):
     with tempfile.TemporaryDirectory(prefix="peers_") as tmp:
         extra_j = [int(x) for x in args.jsph_extra.split(",") if x.strip()]
         for res in extra_j:
-            for label, code, script, extra, env, cap in variants:
+            for label, code, script, extra, env, _cap in variants:
                 if code == "jsph":
-                    runs.append(run_one(label, code, script, extra, env, res, args, tmp))
+                    runs.append(run_best(label, code, script, extra, env, res, args, tmp))
         for res in resolutions:
             for label, code, script, extra, env, cap in variants:
                 if cap is not None and res > getattr(args, cap):
                     continue
-                runs.append(run_one(label, code, script, extra, env, res, args, tmp))
+                runs.append(run_best(label, code, script, extra, env, res, args, tmp))
     rat = ratios(runs)
     rat_more = [ratios(runs, b) for b in BASELINES[1:]
                 if any(r["label"] == b for r in runs)]
     git = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
                          text=True).stdout.strip()
+    if args.problem == "tgv":
+        description = (
+            f"Taylor-Green vortex, unit periodic box, Re = 100, lattice start, compared at "
+            f"t = {args.t_end} (each run's own final time) against the exact field "
+            "(jsph.analytic.taylor_green_velocity); L2 = sqrt(sum |u - u_exact|^2 / "
+            "sum |u_exact|^2) over all particles, peak_error = max|u| / exp(-8 pi^2 t/Re) - 1.")
+    else:
+        description = (
+            "Poiseuille start-up, H = 1, nu = 1, F = 8 (Re = 1), periodic length "
+            f"{args.length}, compared at t = {args.t_end} against "
+            "jsph.analytic.poiseuille_startup; L2 = sqrt(mean over fluid particles of "
+            "(u_x - u_exact(y))^2) / max_y u_exact.")
     result = dict(
-        description="Poiseuille start-up, H = 1, nu = 1, F = 8 (Re = 1), periodic length "
-        f"{args.length}, compared at t = {args.t_end} against jsph.analytic.poiseuille_startup; "
-        "L2 = sqrt(mean over fluid particles of (u_x - u_exact(y))^2) / max_y u_exact.",
+        problem=args.problem, description=description,
         started_utc=started, total_seconds=time.perf_counter() - t_all,
         load_average_start=load_start, load_average_end=list(os.getloadavg()),
-        note="2-core machine shared with other jobs; every run niced (nice -n 15); load "
+        note="every run niced (nice -n 15), one after the other; load "
         "averages before/after each timed run are in each record",
         machine=dict(platform=platform.platform(), machine=platform.machine(),
                      cpu_count=os.cpu_count(), python=sys.version.split()[0]),
         precision="float64 in all three codes (jax_enable_x64 in the JAX codes; PySPH double)",
         repo_commit=git, resolutions=resolutions, jsph_extra_resolutions=args.jsph_extra,
         pysph_openmp_max_resolution=args.omp_max, t_end=args.t_end, length=args.length,
+        repeat=args.repeat,
         venvs={k: dict(path=v, pip_freeze=freeze(k)) for k, v in VENVS.items()},
         runs=runs, ratios=rat, ratios_more=rat_more)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)

@@ -1,4 +1,5 @@
-"""jax-sph 0.1.0 (PyPI wheel) on the peer-benchmark Poiseuille start-up (see README.md).
+"""jax-sph 0.1.0 (PyPI wheel) on the peer benchmarks (see README.md): Poiseuille start-up and the
+Taylor-Green vortex.
 
 The wheel ships the library (``jax_sph.case_setup``, ``solver``, ``integrator``, ``partition``) but
 not the repository's ``main.py`` or ``cases/``. This driver therefore defines its own
@@ -15,6 +16,14 @@ c = ``c_ref_factor`` * u_ref = 10 * 1, time step from the library's rule
 min(CFL h/(c+u_ref), CFL h^2/nu, CFL sqrt(h/g)) with CFL = 0.25 (its default).
 The number of steps is ceil(T / dt), so the final time is the first time level >= T.
 
+``--problem tgv``: the settings of jax-sph's own ``cases/tgv.yaml`` (v0.1.0), which only sets
+dx and t_end over the library defaults: unit periodic box, particles on the Cartesian lattice,
+u = (-cos 2 pi x sin 2 pi y, sin 2 pi x cos 2 pi y) (its ``cases/tgv.py``), dynamic viscosity
+0.01 with rho = 1 (Re = 100), u_ref = 1, c = 10 u_ref, "SPH" solver, no transport velocity
+(``tvf = 0``, its default; ``--tvf 1`` for the variant of its ``validation/tgv2d.sh``, which that
+script runs from a relaxed, not a lattice, start), quintic spline h = dx, CFL 0.25. The TGV set-up
+class below is our own, written to that case's description.
+
 Timing: ``--loop python`` (default) is the library's own driver pattern: a Python loop calling
 the jitted ``advance`` once per step (neighbour-buffer overflow checked every step, reallocating
 as ``simulate`` does). ``--loop scan`` runs the same ``advance`` inside one jitted ``lax.scan``
@@ -22,8 +31,8 @@ as ``simulate`` does). ``--loop scan`` runs the same ``advance`` inside one jitt
 ``advance(0.0, ...)`` call, which also initialises the accelerations as ``simulate`` does) is timed
 separately.
 
-Usage: python run_jaxsph.py --resolution 20 [--length 1] [--t-end 0.2] [--loop python|scan]
-                            [--out /tmp/jaxsph.json]
+Usage: python run_jaxsph.py --resolution 20 [--problem poiseuille|tgv] [--length 1] [--t-end 0.2]
+                            [--loop python|scan] [--tvf 0] [--out /tmp/jaxsph.json]
 """
 
 from __future__ import annotations
@@ -33,7 +42,6 @@ import math
 import os
 import sys
 import time
-
 import warnings
 
 warnings.filterwarnings("ignore", message="scatter inputs have incompatible types")
@@ -47,7 +55,6 @@ from omegaconf import OmegaConf  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common as C  # noqa: E402
-
 from jax_sph import partition  # noqa: E402
 from jax_sph.case_setup import SimulationSetup  # noqa: E402
 from jax_sph.defaults import set_defaults  # noqa: E402
@@ -102,6 +109,49 @@ class Channel(SimulationSetup):
         return state
 
 
+class TaylorGreen(SimulationSetup):
+    """Periodic unit box, fluid only, the library's default Cartesian lattice."""
+
+    def _box_size2D(self, n_walls):
+        return np.array([1.0, 1.0])
+
+    def _box_size3D(self, n_walls):
+        raise NotImplementedError("2-D benchmark")
+
+    def _init_walls_2d(self):
+        pass
+
+    def _init_walls_3d(self):
+        pass
+
+    def _init_velocity2D(self, r):
+        x, y = r
+        k = 2.0 * jnp.pi
+        return jnp.array([-jnp.cos(k * x) * jnp.sin(k * y), jnp.sin(k * x) * jnp.cos(k * y)])
+
+    def _init_velocity3D(self, r):
+        raise NotImplementedError
+
+    def _external_acceleration_fn(self, r):
+        return jnp.zeros_like(r)
+
+    def _boundary_conditions_fn(self, state):
+        return state
+
+
+def make_cfg_tgv(resolution, t_end, tvf):
+    cfg = set_defaults(OmegaConf.create({}))
+    cfg.config = "tgv_bench.yaml"
+    cfg.dtype = "float64"
+    cfg.gpu = -1
+    cfg.case.dim = 2
+    cfg.case.dx = 1.0 / resolution
+    cfg.case.viscosity = 1.0 / C.TGV_RE  # library default 0.01 (Re = 100)
+    cfg.solver.t_end = float(t_end)
+    cfg.solver.tvf = float(tvf)
+    return cfg
+
+
 def make_cfg(resolution, length, t_end):
     cfg = set_defaults(OmegaConf.create({}))
     cfg.config = "channel_bench.yaml"  # only its base name is used (case name)
@@ -126,10 +176,16 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=0.2)
     ap.add_argument("--loop", choices=("python", "scan"), default="python")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
+    ap.add_argument("--tvf", type=float, default=0.0, help="transport velocity (tgv only)")
     a = ap.parse_args(argv)
 
-    cfg = make_cfg(a.resolution, a.length, a.t_end)
-    case = Channel(cfg)
+    if a.problem == "tgv":
+        cfg = make_cfg_tgv(a.resolution, a.t_end, a.tvf)
+        case = TaylorGreen(cfg)
+    else:
+        cfg = make_cfg(a.resolution, a.length, a.t_end)
+        case = Channel(cfg)
     (cfg, box_size, state, g_ext_fn, bc_fn, nw_fn, eos_fn, key, displacement_fn,
      shift_fn) = case.initialize()
     dt = float(cfg.solver.dt)
@@ -201,12 +257,18 @@ def main(argv=None):
     u = np.asarray(state["u"])[fluid]
     if not np.all(np.isfinite(u)):
         raise RuntimeError("non-finite velocity")
-    yw = cfg.solver.n_walls * cfg.case.dx
-    err = C.l2_error(r[:, 1] - yw, u[:, 0], t_final)
+    if a.problem == "tgv":
+        err = C.tgv_errors(r, u, t_final)
+        scheme = (f"WCSPH ('SPH' solver, Tait gamma=1, density summation, tvf={a.tvf:g}, "
+                  "QSK h=dx; cases/tgv.yaml settings)")
+    else:
+        yw = cfg.solver.n_walls * cfg.case.dx
+        err = C.l2_error(r[:, 1] - yw, u[:, 0], t_final)
+        scheme = ("WCSPH ('SPH' solver, Tait gamma=1, density summation, "
+                  "Adami 2012 wall BC, QSK h=dx)")
     n = int(len(tag))
     rec = dict(
-        code="jax-sph", scheme="WCSPH ('SPH' solver, Tait gamma=1, density summation, "
-        "Adami 2012 wall BC, QSK h=dx)", loop=a.loop, resolution=a.resolution,
+        code="jax-sph", problem=a.problem, scheme=scheme, loop=a.loop, resolution=a.resolution,
         dx=cfg.case.dx, length=a.length, t_end=a.t_end, t_final=t_final,
         n_fluid=int(fluid.sum()), n_wall=int(n - fluid.sum()), n_particles=n, steps=n_steps,
         dt_mean=dt, c_ref=float(cfg.case.c_ref), compile_seconds=t_compile + scan_compile,

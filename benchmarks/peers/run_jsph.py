@@ -1,12 +1,16 @@
-"""jsph (this repository) on the peer-benchmark Poiseuille start-up (see README.md).
+"""jsph (this repository) on the peer benchmarks (see README.md): Poiseuille start-up and the
+Taylor-Green vortex.
 
 Case: ``jsph.cases.channels.poiseuille(re=1, resolution=R, length=L, t_end=T)`` - H = 1, nu = 1,
 F = 8, walls at y = 0 and 1, periodic in x, from rest. Integration: jsph's own adaptive step
 (eq-18 CFL/viscous/force limit, default ``Numerics``), advanced by ``stepper.step`` inside one
 jitted ``lax.while_loop`` until the first time level t >= T. Compile (lower + compile) is timed
 separately; the timed run is the compiled call with ``jax.block_until_ready``.
+``--problem tgv``: ``jsph.cases.single_phase.taylor_green(re=100, resolution=R, t_end=T)``
+(unit periodic box, started exact on the lattice), errors from ``_common.tgv_errors``.
 
-Usage: python run_jsph.py --resolution 20 [--length 1] [--t-end 0.2] [--out /tmp/jsph.json]
+Usage: python run_jsph.py --resolution 20 [--problem poiseuille|tgv] [--length 1] [--t-end 0.2]
+                          [--set KEY=VALUE] [--out /tmp/jsph.json]
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common as C  # noqa: E402
 
 from jsph.cases.channels import poiseuille  # noqa: E402
+from jsph.cases.single_phase import taylor_green  # noqa: E402
 from jsph.config import Numerics, apply_overrides, split_overrides  # noqa: E402
 from jsph.phases import FLUID  # noqa: E402
 from jsph.provenance import git_info  # noqa: E402
@@ -62,6 +67,7 @@ def main(argv=None):
     ap.add_argument("--length", type=float, default=1.0)
     ap.add_argument("--t-end", type=float, default=0.2)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a jsph.config.Numerics field, e.g. viscous_time=implicit")
     a = ap.parse_args(argv)
@@ -70,9 +76,13 @@ def main(argv=None):
     overrides = apply_overrides(fields, split_overrides(a.set), "Numerics")
     numerics = Numerics(**overrides)
     changed = {k: v for k, v in overrides.items() if v != fields[k]}
-    case = poiseuille(re=1.0, resolution=a.resolution, length=a.length, t_end=a.t_end,
-                      numerics=numerics)
-    assert case.info["force"] == C.FORCE and case.info["nu"] == C.NU
+    if a.problem == "tgv":
+        case = taylor_green(re=C.TGV_RE, resolution=a.resolution, t_end=a.t_end,
+                            numerics=numerics)
+    else:
+        case = poiseuille(re=1.0, resolution=a.resolution, length=a.length, t_end=a.t_end,
+                          numerics=numerics)
+        assert case.info["force"] == C.FORCE and case.info["nu"] == C.NU
     stepper = make_stepper(case, numerics)
     s0 = stepper.init(case.params)
     advance = make_advance(stepper)
@@ -97,10 +107,14 @@ def main(argv=None):
     fluid = case.kind == FLUID
     t = float(s.t)
     r, u = np.asarray(s.r)[fluid], np.asarray(s.u)[fluid]
-    err = C.l2_error(r[:, 1], u[:, 0], t)
+    if a.problem == "tgv":
+        err = C.tgv_errors(r, u, t)
+    else:
+        err = C.l2_error(r[:, 1], u[:, 0], t)
     steps = int(k)
     rec = dict(
-        code="jsph", scheme="ISPH (jsph Numerics" + (f" {changed})" if changed else " defaults)"),
+        code="jsph", problem=a.problem,
+        scheme="ISPH (jsph Numerics" + (f" {changed})" if changed else " defaults)"),
         resolution=a.resolution,
         dx=case.dp, length=a.length, t_end=a.t_end, t_final=t, n_fluid=int(fluid.sum()),
         n_wall=int(case.n - fluid.sum()), n_particles=int(case.n), steps=steps,

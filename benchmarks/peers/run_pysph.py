@@ -1,4 +1,4 @@
-"""PySPH on the peer-benchmark Poiseuille start-up (see README.md).
+"""PySPH on the peer benchmarks (see README.md): Poiseuille start-up and the Taylor-Green vortex.
 
 Set-up (H = 1, nu = 1, F = 8: steady centreline speed Vmax = 1, Re = 1), laid out the way PySPH's
 own ``pysph/examples/poiseuille.py`` lays out its channel: fluid on the lattice (i + 1/2) dx inside
@@ -22,8 +22,14 @@ Timing: ``Application.setup()`` (which generates and compiles the Cython code; c
 runs) is reported as ``compile_seconds``; the timed part is ``solver.solve()`` alone, output
 disabled. Serial unless ``--openmp`` (then OMP_NUM_THREADS threads).
 
-Usage: python run_pysph.py --resolution 20 [--length 1] [--t-end 0.2] [--scheme tvf|sisph]
-                           [--openmp] [--out /tmp/pysph.json]
+``--problem tgv``: PySPH's own example application ``pysph.examples.taylor_green.TaylorGreen``
+run unchanged with ``--nx R --re 100 --scheme tvf|sisph`` (its defaults otherwise: lattice start,
+no perturbation, hdx = 1, quintic spline, c0 = 10 U, dt = min(0.25 h/(c0 + U), 0.125 h^2/nu) for
+TVF and 0.25 h/U in the CFL part for SISPH); only its hard-coded end time (tf = 2) is replaced by
+--t-end, and the timing and error measurement wrap it as for the channel.
+
+Usage: python run_pysph.py --resolution 20 [--problem poiseuille|tgv] [--length 1] [--t-end 0.2]
+                           [--scheme tvf|sisph] [--openmp] [--out /tmp/pysph.json]
 """
 
 from __future__ import annotations
@@ -38,9 +44,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common as C  # noqa: E402
-
-from pysph.base.nnps import DomainManager  # noqa: E402
 from pysph.base.kernels import QuinticSpline  # noqa: E402
+from pysph.base.nnps import DomainManager  # noqa: E402
 from pysph.base.utils import get_particle_array  # noqa: E402
 from pysph.solver.application import Application  # noqa: E402
 from pysph.sph.isph.sisph import SISPHScheme  # noqa: E402
@@ -120,6 +125,18 @@ class Channel(Application):
         return [fluid, channel]
 
 
+def tgv_app_class(t_end):
+    """PySPH's Taylor-Green example with its end time set to ``t_end``."""
+    from pysph.examples.taylor_green import TaylorGreen
+
+    class TGVBench(TaylorGreen):
+        def consume_user_options(self):
+            super().consume_user_options()
+            self.tf = t_end  # the example hard-codes tf = 2
+
+    return TGVBench
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--resolution", type=int, default=20)
@@ -128,13 +145,18 @@ def main(argv=None):
     ap.add_argument("--scheme", choices=("tvf", "sisph"), default="tvf")
     ap.add_argument("--openmp", action="store_true")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
     a = ap.parse_args(argv)
 
     outdir = tempfile.mkdtemp(prefix="pysph_bench_")
-    Channel.bench = dict(resolution=a.resolution, length=a.length, t_end=a.t_end,
-                         scheme=a.scheme)
-    app = Channel(fname="channel_bench", output_dir=outdir)
     args = ["--disable-output", "-q", "-d", outdir]
+    if a.problem == "tgv":
+        app = tgv_app_class(a.t_end)(fname="tgv_bench", output_dir=outdir)
+        args += ["--nx", str(a.resolution), "--re", str(C.TGV_RE), "--scheme", a.scheme]
+    else:
+        Channel.bench = dict(resolution=a.resolution, length=a.length, t_end=a.t_end,
+                             scheme=a.scheme)
+        app = Channel(fname="channel_bench", output_dir=outdir)
     if a.openmp:
         args.append("--openmp")
     t0 = time.perf_counter()
@@ -148,18 +170,25 @@ def main(argv=None):
 
     fluid = [pa for pa in app.particles if pa.name == "fluid"][0]
     y, ux = fluid.y.copy(), fluid.u.copy()
-    if not np.all(np.isfinite(ux)):
+    if not np.all(np.isfinite(ux)) or not np.all(np.isfinite(fluid.v)):
         raise RuntimeError("non-finite velocity")
-    err = C.l2_error(y, ux, t_final)
+    if a.problem == "tgv":
+        real = fluid.tag == 0  # the periodic ghost copies (tag != 0) are left out
+        err = C.tgv_errors(np.stack([fluid.x[real], y[real]], 1),
+                           np.stack([ux[real], fluid.v[real]], 1), t_final)
+        app.n_fluid, app.n_wall = int(real.sum()), 0
+    else:
+        err = C.l2_error(y, ux, t_final)
     n = app.n_fluid + app.n_wall
     from compyle.config import get_config
 
     rec = dict(
-        code="pysph", scheme={"tvf": "TVFScheme (transport-velocity WCSPH)",
+        code="pysph", problem=a.problem, scheme={"tvf": "TVFScheme (transport-velocity WCSPH)",
                               "sisph": "SISPHScheme (shifted incompressible SPH, GTVF)"}[a.scheme],
         scheme_key=a.scheme, resolution=a.resolution, dx=app.dx, length=a.length,
         t_end=a.t_end, t_final=t_final, n_fluid=int(app.n_fluid), n_wall=int(app.n_wall),
-        n_particles=int(n), steps=steps, dt=app.dt, dt_mean=t_final / steps, c0=app.c0,
+        n_particles=int(n), steps=steps, dt=app.dt, dt_mean=t_final / steps,
+        c0=getattr(app, "c0", 10.0),
         compile_seconds=t_setup, compile_note="Application.setup(): code generation + Cython "
         "compile (cached in ~/.pysph after the first run) + particle set-up",
         wall_seconds=tm.seconds, sim_time_per_wall_second=t_final / tm.seconds,
