@@ -36,11 +36,13 @@ NOTES = (
     " slow, inertia-driven migration (its lateral speed is about 0.01-0.04 G r), although it "
     "gave the SDR rotation rate within 0.5 % at Rep 1. The 5H implicit run was stopped at t G"
     " = 67.5, 0.048 H from the centreline. The 5H box with the paper's explicit step (6398 "
-    "particles, 9768 steps to t G = 40, 2040 s on the otherwise idle 2 cores on 2026-12-20; "
-    "stopped there for time, `run.py --res 4 --length 40 --scheme paper --resume --t-end 100` "
-    "continues it) stays within 0.0046 H of Feng et al. over t G = 0-40 and within 0.0054 H of "
-    "the 2H explicit run (ahead of it by 0.0027 H at t G = 10, behind by 0.0054 H at 40), so "
-    "at r/dp 4 the box length changes the path by about the digitisation's own accuracy.")
+    "particles, 24391 steps to t G = 100 in two segments: 9768 steps to t G = 40 in 2040 s on "
+    "the otherwise idle 2 cores, then the rest with the cores shared and paused for 27 min, so "
+    "its 8812 s are not a speed figure) stays within 0.0046 H of Feng et al. over t G = 0-100, "
+    "comes within 2 % of H of the centreline at t G = 72.1 (2H box: 71.8) and ends 0.0075 H "
+    "from it; it is within 0.0058 H of the 2H explicit run over their common t G = 0-85 "
+    "(largest at t G = 41; 0.0001 H apart at 85), so at r/dp 4 the box length changes the path "
+    "by about the digitisation's own accuracy.")
 
 
 def describe(info):
@@ -197,7 +199,7 @@ def main():
               " 9 concentric circles inside the disc). The explicit step's viscous limit of eq 18"
               " sets dt = 4e-3 / G (17 000 steps to t G = 70 in the 2H box, 2558 particles), "
               "which is why the 5H box (6398 particles) was first tried with the implicit step "
-              "(dt about 0.02 / G) and then run with the explicit one to t G = 40 only.", "",
+              "(dt about 0.02 / G) before it was run with the explicit one (to t G = 100).", "",
               "Figure: `sdm_migration.png` (y(t) and v against y)."]
     if rs:
         write_figure(rs)
