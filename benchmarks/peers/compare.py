@@ -70,8 +70,13 @@ PROBLEM_DEFAULTS = {  # resolutions, extra jsph resolutions, t_end, output file
 }
 VARIANTS = [
     ("jsph", "jsph", "run_jsph.py", [], {}, None),
+    # the paper's scheme (first-order step, explicit viscous predictor); "jsph" is the default
+    # Numerics (midpoint scheme since 2026-12-17; the paper's scheme before, as in the 2026-12-16
+    # table)
+    ("jsph paper", "jsph", "run_jsph.py", ["--set", "time_scheme=paper"], {}, None),
     # beyond the paper: Crank-Nicolson viscous step, dt from the advective / force limits only
-    ("jsph implicit", "jsph", "run_jsph.py", ["--set", "viscous_time=implicit"], {}, None),
+    ("jsph implicit", "jsph", "run_jsph.py",
+     ["--set", "time_scheme=paper", "--set", "viscous_time=implicit"], {}, None),
     ("jax-sph (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python"], {}, None),
     ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
     ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
