@@ -127,12 +127,13 @@ class Channel(Application):
 
 def tgv_app_class(t_end):
     """PySPH's Taylor-Green example with its end time set to ``t_end``."""
-    from pysph.examples.taylor_green import TaylorGreen
+    from pysph.examples import taylor_green as example
 
-    class TGVBench(TaylorGreen):
+    class TGVBench(example.TaylorGreen):
         def consume_user_options(self):
             super().consume_user_options()
             self.tf = t_end  # the example hard-codes tf = 2
+            self.c0 = example.c0  # the example's module-level sound speed, for the record
 
     return TGVBench
 
@@ -187,8 +188,7 @@ def main(argv=None):
                               "sisph": "SISPHScheme (shifted incompressible SPH, GTVF)"}[a.scheme],
         scheme_key=a.scheme, resolution=a.resolution, dx=app.dx, length=a.length,
         t_end=a.t_end, t_final=t_final, n_fluid=int(app.n_fluid), n_wall=int(app.n_wall),
-        n_particles=int(n), steps=steps, dt=app.dt, dt_mean=t_final / steps,
-        c0=getattr(app, "c0", 10.0),
+        n_particles=int(n), steps=steps, dt=app.dt, dt_mean=t_final / steps, c0=app.c0,
         compile_seconds=t_setup, compile_note="Application.setup(): code generation + Cython "
         "compile (cached in ~/.pysph after the first run) + particle set-up",
         wall_seconds=tm.seconds, sim_time_per_wall_second=t_final / tm.seconds,
