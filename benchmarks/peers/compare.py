@@ -88,6 +88,14 @@ VARIANTS = [
      {"OMP_NUM_THREADS": "2"}, "omp_max"),
     ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"],
      {"OMP_NUM_THREADS": "2"}, "omp_max"),
+    # PySPH at jax-sph's time-step rule (viscous limit 0.25 h^2/nu instead of its example's
+    # 0.125 h^2/nu; h = dx in both codes, so both step at 0.25 dx^2 here)
+    ("pysph TVF omp2 jax-sph dt", "pysph", "run_pysph.py",
+     ["--scheme", "tvf", "--openmp", "--viscous-dt", "0.25"], {"OMP_NUM_THREADS": "2"},
+     "omp_max"),
+    ("pysph SISPH omp2 jax-sph dt", "pysph", "run_pysph.py",
+     ["--scheme", "sisph", "--openmp", "--viscous-dt", "0.25"], {"OMP_NUM_THREADS": "2"},
+     "omp_max"),
 ]
 
 

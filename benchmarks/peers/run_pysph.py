@@ -9,7 +9,8 @@ Schemes (PySPH's ``pysph.sph.scheme`` / ``pysph.sph.isph.sisph`` classes):
 * ``tvf``  : ``TVFScheme`` - the transport-velocity WCSPH formulation that the Poiseuille example
              uses (summation density, Adami wall BC, PEC integrator with TransportVelocityStep),
              c0 = 10 Vmax, p0 = pb = c0^2 rho0; dt as in that example:
-             min(0.25 h/(c0 + Vmax), 0.125 h^2/nu, 0.25 sqrt(h/F)).
+             min(0.25 h/(c0 + Vmax), 0.125 h^2/nu, 0.25 sqrt(h/F)); ``--viscous-dt 0.25``
+             replaces 0.125 by jax-sph's 0.25 (both codes then step at 0.25 dx^2 here).
 * ``sisph``: ``SISPHScheme`` (shifted incompressible SPH, GTVF, internal flow, periodic ghosts) with
              the options its periodic Taylor-Green example uses; dt as in that example for the
              ISPH schemes: min(0.25 h/Vmax, 0.125 h^2/nu, 0.25 sqrt(h/F)). The wall normals that
@@ -70,7 +71,7 @@ class Channel(Application):
         self.c0 = 10.0 * self.vmax
         self.p0 = self.c0**2 * self.rho0
         u_cfl = self.vmax if b["scheme"] == "sisph" else self.c0 + self.vmax
-        self.dt = min(0.25 * self.h0 / u_cfl, 0.125 * self.h0**2 / self.nu,
+        self.dt = min(0.25 * self.h0 / u_cfl, b["viscous_dt"] * self.h0**2 / self.nu,
                       0.25 * np.sqrt(self.h0 / self.fx))
 
     def create_scheme(self):
@@ -147,7 +148,12 @@ def main(argv=None):
     ap.add_argument("--openmp", action="store_true")
     ap.add_argument("--out", default=None)
     ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
+    ap.add_argument("--viscous-dt", type=float, default=0.125,
+                    help="factor C of the viscous limit C h^2/nu (poiseuille; the example's "
+                    "0.125, jax-sph's rule is 0.25)")
     a = ap.parse_args(argv)
+    if not 0.0 < a.viscous_dt <= 0.5:
+        ap.error(f"--viscous-dt must be in (0, 0.5], got {a.viscous_dt}")
 
     outdir = tempfile.mkdtemp(prefix="pysph_bench_")
     args = ["--disable-output", "-q", "-d", outdir]
@@ -156,7 +162,7 @@ def main(argv=None):
         args += ["--nx", str(a.resolution), "--re", str(C.TGV_RE), "--scheme", a.scheme]
     else:
         Channel.bench = dict(resolution=a.resolution, length=a.length, t_end=a.t_end,
-                             scheme=a.scheme)
+                             scheme=a.scheme, viscous_dt=a.viscous_dt)
         app = Channel(fname="channel_bench", output_dir=outdir)
     if a.openmp:
         args.append("--openmp")
@@ -188,7 +194,9 @@ def main(argv=None):
                               "sisph": "SISPHScheme (shifted incompressible SPH, GTVF)"}[a.scheme],
         scheme_key=a.scheme, resolution=a.resolution, dx=app.dx, length=a.length,
         t_end=a.t_end, t_final=t_final, n_fluid=int(app.n_fluid), n_wall=int(app.n_wall),
-        n_particles=int(n), steps=steps, dt=app.dt, dt_mean=t_final / steps, c0=app.c0,
+        n_particles=int(n), steps=steps, dt=app.dt,
+        viscous_dt_factor=a.viscous_dt if a.problem == "poiseuille" else None,
+        dt_mean=t_final / steps, c0=app.c0,
         compile_seconds=t_setup, compile_note="Application.setup(): code generation + Cython "
         "compile (cached in ~/.pysph after the first run) + particle set-up",
         wall_seconds=tm.seconds, sim_time_per_wall_second=t_final / tm.seconds,
