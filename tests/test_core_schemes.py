@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _fixed_dt import fixed_dt_runner
 
 from jsph import analytic, operators
 from jsph.cases.single_phase import cavity, taylor_green, wall_clearance
@@ -37,20 +38,22 @@ def _tgv_amplitude(case, s):
 
 
 def test_midpoint_scheme_is_second_order_in_time_on_taylor_green():
-    """Fixed dt (gamma = 1 with dt_max), no shifting (particle paths comparable across dt),
-    24 across, Re 100, to t = 0.1; errors of the mode amplitude against a run with dt / 4 of the
-    finest. With 5 projection passes (the projection converged within the step) the error ratio per
-    halving is about 4 (measured 4.50 and 4.47; 3 passes gave 3.07 and 2.86 here, 3.9 and 3.5 at
-    32 across); the bounds [3.3, 5.5] separate second order from the first order of one pass and
-    of the paper scheme (ratios 1.9-2.1 at 32 across)."""
+    """Fixed dt, no shifting (particle paths comparable across dt), 24 across, Re 100, to
+    t = 0.1; errors of the mode amplitude against a run with dt / 4 of the finest. With 5
+    projection passes (the projection converged within the step) the error ratio per halving is
+    about 4 (measured 4.50 and 4.47; 3 passes gave 3.07 and 2.86 here, 3.9 and 3.5 at 32 across);
+    the bounds [3.3, 5.5] separate second order from the first order of one pass and of the paper
+    scheme (ratios 1.9-2.1 at 32 across). The four runs share one compiled program (n traced)."""
+    num = Numerics(time_scheme="midpoint", projection_passes=5, zeta=0.0)
+    case = taylor_green(re=100.0, resolution=24, t_end=0.1, numerics=num)
+    run, s0, nb0 = fixed_dt_runner(case, num, 0.1)
     amps = {}
     for n_steps in (4, 8, 16, 64):
-        num = Numerics(time_scheme="midpoint", projection_passes=5, zeta=0.0, gamma=1.0,
-                       dt_max=0.1 / n_steps)
-        case = taylor_green(re=100.0, resolution=24, t_end=0.1, numerics=num)
-        s, _ = _roll(case, num, n_steps)
+        s, ok, _ = run(jnp.asarray(n_steps), s0, nb0, case.params)
+        assert bool(ok)
         assert float(s.t) == pytest.approx(0.1, rel=1e-9)
         amps[n_steps] = _tgv_amplitude(case, s)
+    assert run._cache_size() == 1
     e = [abs(amps[k] - amps[64]) for k in (4, 8, 16)]
     ratios = [e[0] / e[1], e[1] / e[2]]
     assert all(3.3 < q < 5.5 for q in ratios), (e, ratios)

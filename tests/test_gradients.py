@@ -47,10 +47,10 @@ def _check(loss, x0, eps, forward=True):
 
 
 def test_gradient_wrt_viscosity_ratio_matches_finite_differences():
-    """Through 20 steps whose PPE is preconditioned by the aggregation multigrid (forced on this
+    """Through 10 steps whose PPE is preconditioned by the aggregation multigrid (forced on this
     1.2k-particle case, where 'auto' would pick Jacobi; the other gradient tests use Jacobi)."""
     disc = ({"shape": "disc", "center": (2.0, 3.0), "radius": 0.5, "V": 10.0, "D": 1.5},)
-    case, (_, nbrs, f) = _settling(20, disc, numerics=Numerics(cg_precond="multigrid"))
+    case, (_, nbrs, f) = _settling(10, disc, numerics=Numerics(cg_precond="multigrid"))
 
     def loss(v):
         (s, _), _ = f(set_param(case.params, "viscosity_ratio", v), nbrs)

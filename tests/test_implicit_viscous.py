@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _fixed_dt import fixed_dt_runner
 
 from jsph import analytic
 from jsph.calibrate import set_param, trajectory_fn
@@ -16,22 +17,26 @@ from jsph.phases import FLUID
 from jsph.step import make_rollout, make_stepper
 
 
-def _couette(theta, n_steps, t_end=0.1, resolution=10):
-    """Couette start-up (Re 1, moving top wall) with a fixed step t_end / n_steps: the advective
-    limit 0.25 h / 1 = 0.033 and the force limit (none) stay above it, so dt_max sets dt.
-    Backward Euler runs with the Jacobi preconditioner, Crank-Nicolson without, so that both
-    solver paths are exercised."""
-    num = Numerics(time_scheme="paper", viscous_time="implicit", viscous_theta=theta, dt_max=t_end / n_steps,
+def _couette_runs(theta, step_counts, t_end=0.1, resolution=10):
+    """Couette start-up (Re 1, moving top wall) with fixed steps t_end / n for each n of
+    ``step_counts``, all through one compiled program (``fixed_dt_runner``). The eq-18 limits
+    (advective 0.25 h / 1 = 0.033, no force limit, no viscous limit for the implicit step) stay
+    above every step used. Backward Euler runs with the Jacobi preconditioner, Crank-Nicolson
+    without, so that both solver paths are exercised."""
+    num = Numerics(time_scheme="paper", viscous_time="implicit", viscous_theta=theta,
                    visc_tol=1e-12, cg_tol=1e-10,
                    visc_precond="jacobi" if theta == 1.0 else "none")
     case = channels.couette(re=1.0, resolution=resolution, numerics=num)
-    st = make_stepper(case, num)
-    s = st.init(case.params)
-    (s, _), d = jax.jit(make_rollout(st, n_steps, checkpoint=False))(s, st.allocate(s),
-                                                                      case.params)
-    assert np.allclose(np.asarray(d.dt), t_end / n_steps, rtol=1e-12)
-    assert float(np.max(d.visc_residual)) < 1e-10  # the solve converged (measured ~1e-12)
-    return np.asarray(s.u)[case.kind == FLUID]
+    run, s0, nb0 = fixed_dt_runner(case, num, t_end)
+    out = []
+    for n in step_counts:
+        s, ok, visc_res = run(jnp.asarray(n), s0, nb0, case.params)
+        assert bool(ok)
+        assert float(s.t) == pytest.approx(t_end, rel=1e-9)
+        assert float(visc_res) < 1e-10  # the solve converged (measured ~1e-12)
+        out.append(np.asarray(s.u)[case.kind == FLUID])
+    assert run._cache_size() == 1
+    return out
 
 
 @pytest.mark.parametrize("theta, low, high", [(0.5, 3.5, 5.0), (1.0, 1.8, 2.6)])
@@ -42,8 +47,8 @@ def test_time_error_has_the_order_of_the_theta_scheme(theta, low, high):
     # 10, 20, 40 steps (ratios 4.0, 4.5: second order); theta 1 (backward Euler) 6.0e-3,
     # 2.9e-3, 1.3e-3 (ratios 2.1, 2.2: first order). The bounds bracket 4 and 2 with room for
     # the pressure-splitting and shifting terms that also vary with dt.
-    ref = _couette(theta, 160)
-    err = [np.sqrt(np.mean((_couette(theta, k) - ref) ** 2)) for k in (10, 20)]
+    ref, u10, u20 = _couette_runs(theta, (160, 10, 20))
+    err = [np.sqrt(np.mean((u - ref) ** 2)) for u in (u10, u20)]
     assert low < err[0] / err[1] < high, err
 
 
