@@ -46,6 +46,19 @@ VENVS = {
     "pysph": os.path.join(PEERS, "venv-pysph"),
 }
 
+def pysph_variants(omp_cap):
+    """PySPH's TVF and SISPH schemes, serial and with 2 OpenMP threads (those up to ``omp_cap``:
+    None for every resolution, "omp_max" for --omp-max)."""
+    omp = {"OMP_NUM_THREADS": "2"}
+    return [
+        ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
+        ("pysph SISPH serial", "pysph", "run_pysph.py", ["--scheme", "sisph"], {}, None),
+        ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"], omp, omp_cap),
+        ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"], omp,
+         omp_cap),
+    ]
+
+
 # (label, code, script, extra args, env, largest resolution run (None: all))
 TGV_VARIANTS = [
     ("jsph", "jsph", "run_jsph.py", [], {}, None),  # default Numerics (midpoint scheme)
@@ -57,12 +70,7 @@ TGV_VARIANTS = [
      {}, None),
     ("jax-sph TVF (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan", "--tvf", "1"], {},
      None),
-    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
-    ("pysph SISPH serial", "pysph", "run_pysph.py", ["--scheme", "sisph"], {}, None),
-    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
-     {"OMP_NUM_THREADS": "2"}, None),
-    ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"],
-     {"OMP_NUM_THREADS": "2"}, None),
+    *pysph_variants(None),
 ]
 PROBLEM_DEFAULTS = {  # resolutions, extra jsph resolutions, t_end, output file
     "poiseuille": ("20,30,40", "10,14", 0.2, "peers_cpu2core.json"),
@@ -79,15 +87,10 @@ VARIANTS = [
      ["--set", "time_scheme=paper", "--set", "viscous_time=implicit"], {}, None),
     ("jax-sph (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python"], {}, None),
     ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
-    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
-    ("pysph SISPH serial", "pysph", "run_pysph.py", ["--scheme", "sisph"], {}, None),
     # PySPH with OpenMP (2 threads) on this shared, overloaded 2-core machine (load 6-7) was
     # 3-30x slower than serial and erratic (TVF R = 20: 4.9 s in one run, 42 s in the next;
     # serial 1.5-1.6 s), so the OpenMP variants run only up to --omp-max (default 20)
-    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
-     {"OMP_NUM_THREADS": "2"}, "omp_max"),
-    ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"],
-     {"OMP_NUM_THREADS": "2"}, "omp_max"),
+    *pysph_variants("omp_max"),
     # PySPH at jax-sph's time-step rule (viscous limit 0.25 h^2/nu instead of its example's
     # 0.125 h^2/nu; h = dx in both codes, so both step at 0.25 dx^2 here)
     ("pysph TVF omp2 jax-sph dt", "pysph", "run_pysph.py",
