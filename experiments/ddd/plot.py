@@ -36,7 +36,7 @@ RUN_NOTES = {
          '(below) speaks against that: there the upper disc leaves the wake on the side opposite '
          'its offset for either sign of it (DDD1 itself was not mirrored). After'
          ' tumbling the three settle at nearly the same speeds (u_y of the lower and upper disc '
-         'at t = 80: -0.186 / -0.209, -0.186 / -0.213, -0.176 / -0.205 at d/dp 6, 8, 11). The '
+         'at t = 80: -0.186 / -0.209, -0.186 / -0.213, -0.175 / -0.208 at d/dp 6, 8, 11). The '
          'd/dp 8 row is the rerun of 2026-12-18 with the PPE fix below: the same path as the run '
          'before the fix (minimum gap 0.3581 d at t = 27.37 against 0.3586 d at t = 27.34; the '
          'disc centres within 0.03 d of it over the whole run, u_y at t = 80 within 0.0004), so '
@@ -44,7 +44,8 @@ RUN_NOTES = {
          'against 665 s for the first run) was taken on the CPU shared with a test run and with '
          'the run stopped for 4 minutes during a benchmark, so it is not a speed figure.'),
         "",
-        ('Pressure solves at d/dp 11 (39912 particles, multigrid CG): 43 of the 1955 steps ended'
+        ('Pressure solves at d/dp 11 (39912 particles, multigrid CG), first run (before the '
+         'fixes below): 43 of the 1955 steps ended'
          ' with a reported relative residual above cg_tol = 1e-6, 14 above 1e-4, the largest '
          '6.8e-3 at t = 46.8 (the runner warned 7 times; runs/<tag>/output.h5 '
          'series/cg_residual), mostly in pairs of consecutive steps; at d/dp 8, 6 steps up to '
@@ -59,9 +60,17 @@ RUN_NOTES = {
          'largest residual 9.999e-7). d/dp 6 rerun with the fix and the multigrid fix of '
          'd338683 (2026-12-20, 531 steps, 520 s beside one other run): every solve met cg_tol '
          '(largest 9.94e-7), the same minimum gap (0.0963441 d, to 1e-10) and the disc centres '
-         'within 0.016 d of the first run to t = 80. The d/dp 11 run predates both fixes, so '
-         'its trajectory may carry that error at those steps (not rerun; at d/dp 8 the fix '
-         'changed the minimum gap by 0.0005 d).'),
+         'within 0.016 d of the first run to t = 80. d/dp 11 rerun with both fixes (2026-12-20, '
+         'jsph code as at bf671aa, 1947 steps, 4311 s on the 2 cores, shared with test runs '
+         'for its first quarter hour, so not a speed figure): every one of the 1947 solves '
+         'met cg_tol (largest '
+         'reported residual 9.988e-7); the disc centres and velocities within 1e-4 d (and '
+         '2e-4 sqrt(gd)) of the first run up to the closest approach, the same minimum gap '
+         '(0.035886 against 0.035910 d, both at t = 29.14); after tumbling the paths part by up '
+         'to 0.21 d (the lower disc\'s height at t = 80; u_y at t = 80 of the lower and upper '
+         'disc -0.175 / -0.208 against -0.176 / -0.205). The first d/dp 11 run\'s residuals '
+         'above cg_tol thus did not change its approach and kiss; the numbers of that run are '
+         'replaced by the rerun\'s in results/.'),
     ],
     "ddd2_res8_cr64_midpoint": [
         "",
