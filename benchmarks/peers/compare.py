@@ -46,17 +46,23 @@ VENVS = {
     "pysph": os.path.join(PEERS, "venv-pysph"),
 }
 
-def pysph_variants(omp_cap):
-    """PySPH's TVF and SISPH schemes, serial and with 2 OpenMP threads (those up to ``omp_cap``:
-    None for every resolution, "omp_max" for --omp-max)."""
+
+def pysph_variants(omp_cap, serial=True, extra=(), suffix=""):
+    """PySPH's TVF and SISPH schemes, serial (``serial``) and with 2 OpenMP threads (those up to
+    ``omp_cap``: None for every resolution, "omp_max" for --omp-max); ``extra`` arguments for
+    run_pysph.py and a label ``suffix`` for variants of its settings."""
     omp = {"OMP_NUM_THREADS": "2"}
-    return [
-        ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
-        ("pysph SISPH serial", "pysph", "run_pysph.py", ["--scheme", "sisph"], {}, None),
-        ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"], omp, omp_cap),
-        ("pysph SISPH omp2", "pysph", "run_pysph.py", ["--scheme", "sisph", "--openmp"], omp,
-         omp_cap),
-    ]
+    out = []
+    for name in ("tvf", "sisph"):
+        args = ["--scheme", name, *extra]
+        label = name.upper()
+        if serial:
+            out.append((f"pysph {label} serial{suffix}", "pysph", "run_pysph.py", args, {}, None))
+    for name in ("tvf", "sisph"):
+        args = ["--scheme", name, "--openmp", *extra]
+        out.append((f"pysph {name.upper()} omp2{suffix}", "pysph", "run_pysph.py", args, omp,
+                    omp_cap))
+    return out
 
 
 # (label, code, script, extra args, env, largest resolution run (None: all))
@@ -93,12 +99,8 @@ VARIANTS = [
     *pysph_variants("omp_max"),
     # PySPH at jax-sph's time-step rule (viscous limit 0.25 h^2/nu instead of its example's
     # 0.125 h^2/nu; h = dx in both codes, so both step at 0.25 dx^2 here)
-    ("pysph TVF omp2 jax-sph dt", "pysph", "run_pysph.py",
-     ["--scheme", "tvf", "--openmp", "--viscous-dt", "0.25"], {"OMP_NUM_THREADS": "2"},
-     "omp_max"),
-    ("pysph SISPH omp2 jax-sph dt", "pysph", "run_pysph.py",
-     ["--scheme", "sisph", "--openmp", "--viscous-dt", "0.25"], {"OMP_NUM_THREADS": "2"},
-     "omp_max"),
+    *pysph_variants("omp_max", serial=False, extra=("--viscous-dt", "0.25"),
+                    suffix=" jax-sph dt"),
 ]
 
 
