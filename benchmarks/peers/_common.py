@@ -22,15 +22,16 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 HEIGHT, FORCE, NU = 1.0, 8.0, 1.0
 
 
-def _analytic():
-    path = os.path.join(REPO, "jsph", "analytic.py")
-    spec = importlib.util.spec_from_file_location("_jsph_analytic", path)
+def _load(module):
+    """jsph/<module>.py loaded by file path (numpy-only modules; the peer venvs lack jsph)."""
+    path = os.path.join(REPO, "jsph", module + ".py")
+    spec = importlib.util.spec_from_file_location("_jsph_" + module, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
 
 
-_AN = _analytic()
+_AN = _load("analytic")
 
 
 def exact_u(y, t):
@@ -73,6 +74,71 @@ def tgv_errors(r, u, t, re=TGV_RE):
     return dict(l2=float(np.sqrt(np.sum((u - ex) ** 2) / np.sum(ex**2))),
                 peak_error=float(np.max(np.linalg.norm(u, axis=1)) / dec - 1.0),
                 ke_ratio=float(np.sum(u**2) / np.sum(ex**2)), re=re)
+
+
+# Lid-driven cavity (issue 14): unit square, walls on all sides, lid y = 1 moving at u = 1 from
+# rest, nu = 1 / Re; compared with Ghia, Ghia & Shin, J. Comput. Phys. 48 (1982) 387, Tables I-II
+# (transcribed in jsph/reference_data.py).
+CAVITY_RE = 100
+CAVITY_LID_SPEED = 1.0
+CAVITY_H_FACTOR = 1.33  # sampling smoothing length / dx for every code (jsph's default h / dp)
+
+
+def _quintic(q):
+    import numpy as np
+
+    q = np.asarray(q)
+    return (np.maximum(3 - q, 0) ** 5 - 6 * np.maximum(2 - q, 0) ** 5
+            + 15 * np.maximum(1 - q, 0) ** 5)
+
+
+def _shepard(src, val, pts, h):
+    import numpy as np
+
+    out, wsum = np.zeros((len(pts), val.shape[1])), np.zeros(len(pts))
+    for k in range(0, len(pts), 512):  # blocks keep the distance table small
+        d = pts[k:k + 512, None, :] - src[None]
+        w = _quintic(np.sqrt(np.sum(d * d, axis=-1)) / h)
+        out[k:k + 512] = w @ val
+        wsum[k:k + 512] = w.sum(1)
+    return out / np.maximum(wsum, 1e-300)[:, None], wsum
+
+
+def cavity_errors(r_fluid, u_fluid, r_wall, u_wall, dx, re=CAVITY_RE):
+    """Largest deviation of the centreline velocities from Ghia et al. (1982), measured the same
+    way for every code from its particles alone (positions, velocities; the wall particles with
+    their prescribed wall velocity u_wall: 0, or the lid speed):
+
+    * each wall particle gets the no-slip extrapolation 2 u_wall - u~ (Adami, Hu & Adams 2012,
+      eqs 22-23), u~ the quintic Shepard average of the fluid velocity at that wall particle;
+    * u at Ghia's Table I points on x = 0.5 and v at the Table II points on y = 0.5 are the
+      quintic Shepard averages over fluid and wall particles, h = CAVITY_H_FACTOR dx;
+    * ghia_max_dev_u / _v: the largest |difference| over the interior points (the wall end
+      points left out, as in experiments/cavity), in lid speeds; ``error`` = the larger of the
+      two, the number compare.py matches between codes."""
+    import numpy as np
+
+    ref = _load("reference_data")
+    rf, uf = np.asarray(r_fluid, float)[:, :2], np.asarray(u_fluid, float)[:, :2]
+    rw, uw = np.asarray(r_wall, float)[:, :2], np.asarray(u_wall, float)[:, :2]
+    h = CAVITY_H_FACTOR * dx
+    u_tilde, wsum = _shepard(rf, uf, rw, h)
+    uw_eff = np.where(wsum[:, None] > 0, 2.0 * uw - u_tilde, uw)
+    src, val = np.concatenate([rf, rw]), np.concatenate([uf, uw_eff])
+    py = np.stack([np.full_like(ref.GHIA_Y, 0.5), ref.GHIA_Y], -1)
+    px = np.stack([ref.GHIA_X, np.full_like(ref.GHIA_X, 0.5)], -1)
+    gu = _shepard(src, val, py, h)[0][:, 0]
+    gv = _shepard(src, val, px, h)[0][:, 1]
+    keep_u = np.arange(1, len(ref.GHIA_Y) - 1)
+    keep_v = [k for k in range(1, len(ref.GHIA_X) - 1)
+              if k not in ref.GHIA_V_EXCLUDE.get(int(re), ())]
+    du = float(np.max(np.abs(gu - ref.GHIA_U[int(re)])[keep_u]))
+    dv = float(np.max(np.abs(gv - ref.GHIA_V[int(re)])[keep_v]))
+    return dict(error=max(du, dv), error_measure="largest |centreline velocity - Ghia 1982| "
+                "(u on x = 0.5, v on y = 0.5, interior points), lid speeds",
+                ghia_max_dev_u=du, ghia_max_dev_v=dv, u_centreline=gu.tolist(),
+                v_centreline=gv.tolist(), re=re,
+                max_speed_fluid=float(np.max(np.linalg.norm(uf, axis=1))))
 
 
 def loadavg():

@@ -1,6 +1,6 @@
 """Side-by-side time-to-solution of jsph, jax-sph 0.1.0 and PySPH on plane Poiseuille start-up
-(``--problem poiseuille``, the default) and on the Taylor-Green vortex at Re = 100
-(``--problem tgv``).
+(``--problem poiseuille``, the default), on the Taylor-Green vortex at Re = 100
+(``--problem tgv``) and on the lid-driven cavity at Re = 100 (``--problem cavity``).
 
 Runs each driver (run_jsph.py, run_jaxsph.py, run_pysph.py) in its own virtual environment, one
 after the other (never concurrently), under ``nice -n 15``, for the chosen resolutions (particles
@@ -22,6 +22,9 @@ Usage:
   python benchmarks/peers/compare.py --resolutions 20 --only jsph,scan --out /tmp/x.json
   python benchmarks/peers/compare.py --table-from benchmarks/results/peers_cpu2core.json
   python benchmarks/peers/compare.py --problem tgv        # resolutions 25,50, t_end 1
+  python benchmarks/peers/compare.py --problem cavity     # resolutions 20,30, t_end 10
+The error each run is matched on is ``error`` in its record where it has one (the cavity: the
+largest centreline deviation from Ghia et al. 1982), else its ``l2``.
 Set-up of the venvs: benchmarks/peers/setup_peers.sh.
 """
 
@@ -78,10 +81,33 @@ TGV_VARIANTS = [
      None),
     *pysph_variants(None),
 ]
+# the lid-driven cavity: PySPH's example has the TVF and EDAC schemes; jax-sph's python-loop
+# driver (its own pattern, about the scan driver's speed on the other problems) at R <= 20 only
+CAVITY_VARIANTS = [
+    ("jsph", "jsph", "run_jsph.py", [], {}, None),
+    # first-order step of the paper, with the default (extrapolated-pressure) walls: the paper's
+    # zero-gradient walls lose particles in this cavity (experiments/cavity/RESULTS.md)
+    ("jsph paper", "jsph", "run_jsph.py", ["--set", "time_scheme=paper"], {}, None),
+    ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
+    ("jax-sph (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python"], {}, 20),
+    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
+    ("pysph EDAC serial", "pysph", "run_pysph.py", ["--scheme", "edac"], {}, None),
+    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, None),
+    ("pysph EDAC omp2", "pysph", "run_pysph.py", ["--scheme", "edac", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, None),
+]
 PROBLEM_DEFAULTS = {  # resolutions, extra jsph resolutions, t_end, output file
     "poiseuille": ("20,30,40", "10,14", 0.2, "peers_cpu2core.json"),
     "tgv": ("25,50", "10,12,16", 1.0, "peers_tgv_cpu2core.json"),
+    "cavity": ("20,30", "16,40", 10.0, "peers_cavity_cpu2core.json"),
 }
+PROBLEM_VARIANTS = {"poiseuille": "VARIANTS", "tgv": "TGV_VARIANTS", "cavity": "CAVITY_VARIANTS"}
+
+
+def err(rec):
+    """The error a run is matched on: ``error`` (the cavity's Ghia deviation) or ``l2``."""
+    return rec["error"] if rec.get("error") is not None else rec["l2"]
 VARIANTS = [
     ("jsph", "jsph", "run_jsph.py", [], {}, None),
     # the paper's scheme (first-order step, explicit viscous predictor); "jsph" is the default
@@ -143,7 +169,7 @@ def run_one(label, code, script, extra, env_extra, res, args, tmp):
         rec = json.load(f)
     rec.update(label=label, ok=True, process_seconds=elapsed, command=" ".join(cmd))
     print(f"    {rec['wall_seconds']:.2f} s (+{rec['compile_seconds']:.1f} s compile), "
-          f"{rec['steps']} steps, L2 {rec['l2']:.3e}, load {rec['load_before'][0]:.2f}"
+          f"{rec['steps']} steps, error {err(rec):.3e}, load {rec['load_before'][0]:.2f}"
           f"->{rec['load_after'][0]:.2f}", flush=True)
     return rec
 
@@ -164,14 +190,15 @@ def run_best(label, code, script, extra, env_extra, res, args, tmp):
     return best
 
 
-def interp_time(jsph_runs, err):
-    """jsph seconds at error ``err``: piecewise-linear in (log err, log seconds); None outside."""
+def interp_time(jsph_runs, target):
+    """jsph seconds at error ``target``: piecewise-linear in (log error, log seconds); None
+    outside the measured range."""
     import math
 
-    pts = sorted((r["l2"], r["wall_seconds"]) for r in jsph_runs)
+    pts = sorted((err(r), r["wall_seconds"]) for r in jsph_runs)
     for (e0, t0), (e1, t1) in zip(pts, pts[1:], strict=False):
-        if e0 <= err <= e1 and e1 > e0:
-            w = (math.log(err) - math.log(e0)) / (math.log(e1) - math.log(e0))
+        if e0 <= target <= e1 and e1 > e0:
+            w = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
             return math.exp(math.log(t0) + w * (math.log(t1) - math.log(t0)))
     return None
 
@@ -193,19 +220,19 @@ def ratios(runs, base="jsph"):
                 peer=r["label"], resolution=r["resolution"],
                 peer_seconds=r["wall_seconds"], jsph_seconds=j["wall_seconds"],
                 ratio=r["wall_seconds"] / j["wall_seconds"],
-                peer_l2=r["l2"], jsph_l2=j["l2"],
+                peer_error=err(r), jsph_error=err(j),
                 peer_particle_steps_per_second=r["particle_steps_per_second"],
                 jsph_particle_steps_per_second=j["particle_steps_per_second"]))
-        tj = interp_time(list(jsph.values()), r["l2"]) if len(jsph) >= 2 else None
+        tj = interp_time(list(jsph.values()), err(r)) if len(jsph) >= 2 else None
         # conservative: the fastest measured baseline run whose error is at most the peer's (no
         # interpolation, so a non-monotone error curve cannot flatter the baseline)
-        better = [j["wall_seconds"] for j in jsph.values() if j["l2"] <= r["l2"]]
+        better = [j["wall_seconds"] for j in jsph.values() if err(j) <= err(r)]
         tb = min(better) if better else None
         out["same_error"].append(dict(
-            peer=r["label"], resolution=r["resolution"], peer_l2=r["l2"],
-            peer_seconds=r["wall_seconds"], jsph_seconds_at_peer_l2=tj,
+            peer=r["label"], resolution=r["resolution"], peer_error=err(r),
+            peer_seconds=r["wall_seconds"], jsph_seconds_at_peer_error=tj,
             ratio=(r["wall_seconds"] / tj) if tj else None,
-            jsph_seconds_fastest_at_most_peer_l2=tb,
+            jsph_seconds_fastest_at_most_peer_error=tb,
             ratio_conservative=(r["wall_seconds"] / tb) if tb else None))
     return out
 
@@ -214,7 +241,7 @@ def table(runs, rat, rat_more=()):
     """The run table (``vs jsph``: against the explicit jsph runs) and the same-error ratios
     against ``rat`` and each of ``rat_more`` (other baselines)."""
     hdr = (f"{'run':24s} {'R':>3s} {'N':>6s} {'steps':>6s} {'wall s':>8s} {'compile s':>9s} "
-           f"{'t/wall s':>8s} {'pst/s':>9s} {'L2 err':>9s} {'load1 b->a':>11s} {'vs jsph':>8s}"
+           f"{'t/wall s':>8s} {'pst/s':>9s} {'error':>9s} {'load1 b->a':>11s} {'vs jsph':>8s}"
            + (f" {'peak err':>9s}" if any("peak_error" in r for r in runs) else ""))
     lines = [hdr, "-" * len(hdr)]
     same = {(x["peer"], x["resolution"]): x["ratio"] for x in rat["same_resolution"]}
@@ -228,7 +255,7 @@ def table(runs, rat, rat_more=()):
             f"{r['label']:24s} {r['resolution']:3d} {r['n_particles']:6d} {r['steps']:6d} "
             f"{r['wall_seconds']:8.2f} {r['compile_seconds']:9.1f} "
             f"{r['sim_time_per_wall_second']:8.4f} {r['particle_steps_per_second']:9.3g} "
-            f"{r['l2']:9.2e} {r['load_before'][0]:5.2f}->{r['load_after'][0]:<5.2f} "
+            f"{err(r):9.2e} {r['load_before'][0]:5.2f}->{r['load_after'][0]:<5.2f} "
             + (f"{ratio:8.2f}" if ratio else f"{'':8s}")
             + (f" {100 * r['peak_error']:+8.2f}%" if "peak_error" in r else ""))
     for rr in (rat, *rat_more):
@@ -236,14 +263,23 @@ def table(runs, rat, rat_more=()):
             continue
         base = rr.get("baseline", "jsph")
         lines.append("")
-        lines.append(f"same-error ratio (peer s / {base} s interpolated to the peer's L2):")
+        lines.append(f"same-error ratio (peer s / {base} s interpolated to the peer's error):")
         for x in rr["same_error"]:
             cons = x.get("ratio_conservative")
-            lines.append(f"  {x['peer']:24s} R={x['resolution']:3d} L2 {x['peer_l2']:.2e}: "
+            e = x.get("peer_error", x.get("peer_l2"))
+            lines.append(f"  {x['peer']:24s} R={x['resolution']:3d} error {e:.2e}: "
                          + (f"{x['ratio']:.2f}" if x["ratio"] else f"outside {base}'s error range")
-                         + (f"   (fastest {base} run with L2 <= the peer's: {cons:.2f})"
+                         + (f"   (fastest {base} run with error <= the peer's: {cons:.2f})"
                             if cons else ""))
     return "\n".join(lines)
+
+
+def save_partial(runs, out):
+    """The run records so far, to ``out``.partial (removed once ``out`` is written), so that a
+    failure after hours of runs loses nothing."""
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    with open(out + ".partial", "w") as f:
+        json.dump(runs, f, indent=1)
 
 
 def main(argv=None):
@@ -259,7 +295,8 @@ def main(argv=None):
     ap.add_argument("--omp-max", type=int, default=20,
                     help="largest resolution for the PySPH OpenMP variants (slow when loaded)")
     ap.add_argument("--only", default=None,
-                    help="comma-separated labels substrings to run (default: all variants)")
+                    help="comma-separated label substrings to run, '=LABEL' for one label "
+                    "exactly (default: all variants)")
     ap.add_argument("--timeout", type=int, default=330, help="seconds per single run")
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per configuration; the table keeps the fastest (minimum) run")
@@ -288,10 +325,11 @@ def main(argv=None):
     args.t_end = args.t_end if args.t_end is not None else d_t
     args.out = args.out or os.path.join(REPO, "benchmarks", "results", d_out)
     resolutions = [int(x) for x in args.resolutions.split(",") if x.strip()]
-    variants = TGV_VARIANTS if args.problem == "tgv" else VARIANTS
+    variants = globals()[PROBLEM_VARIANTS[args.problem]]
     if args.only:
         keys = [k.strip() for k in args.only.split(",")]
-        variants = [v for v in variants if any(k in v[0] for k in keys)]
+        variants = [v for v in variants
+                    if any(v[0] == k[1:] if k.startswith("=") else k in v[0] for k in keys)]
 
     started = datetime.datetime.now(datetime.timezone.utc).isoformat()
     load_start = list(os.getloadavg())
@@ -303,17 +341,28 @@ def main(argv=None):
             for label, code, script, extra, env, _cap in variants:
                 if code == "jsph":
                     runs.append(run_best(label, code, script, extra, env, res, args, tmp))
+                    save_partial(runs, args.out)
         for res in resolutions:
             for label, code, script, extra, env, cap in variants:
-                if cap is not None and res > getattr(args, cap):
+                if cap is not None and res > (cap if isinstance(cap, int) else getattr(args, cap)):
                     continue
                 runs.append(run_best(label, code, script, extra, env, res, args, tmp))
+                save_partial(runs, args.out)
     rat = ratios(runs)
     rat_more = [ratios(runs, b) for b in BASELINES[1:]
                 if any(r["label"] == b for r in runs)]
     git = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
                          text=True).stdout.strip()
-    if args.problem == "tgv":
+    if args.problem == "cavity":
+        description = (
+            f"Lid-driven cavity, unit square, walls on all sides, lid u = 1 from rest, Re = 100, "
+            f"compared at t = {args.t_end} (each run's own final time) with Ghia, Ghia & Shin, "
+            "J. Comput. Phys. 48 (1982) 387, Tables I-II: error = the largest |u - u_Ghia| on "
+            "x = 0.5 and |v - v_Ghia| on y = 0.5 over the interior table points, in lid speeds, "
+            "sampled by one quintic Shepard average (h = 1.33 dx) over fluid and wall particles "
+            "(walls carrying 2 u_wall - u~, Adami et al. 2012) for every code "
+            "(_common.cavity_errors).")
+    elif args.problem == "tgv":
         description = (
             f"Taylor-Green vortex, unit periodic box, Re = 100, lattice start, compared at "
             f"t = {args.t_end} (each run's own final time) against the exact field "
@@ -342,6 +391,7 @@ def main(argv=None):
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)
+    os.remove(args.out + ".partial")
     print()
     print(table(runs, rat, rat_more))
     print(f"\nwrote {args.out}  (total {result['total_seconds']:.0f} s)")

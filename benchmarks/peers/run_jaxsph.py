@@ -24,6 +24,16 @@ u = (-cos 2 pi x sin 2 pi y, sin 2 pi x cos 2 pi y) (its ``cases/tgv.py``), dyna
 script runs from a relaxed, not a lattice, start), quintic spline h = dx, CFL 0.25. The TGV set-up
 class below is our own, written to that case's description.
 
+``--problem cavity``: the settings of jax-sph's own ``cases/ldc.yaml`` / ``cases/ldc.py`` (lid-
+driven cavity): box (1 + 6 dx)^2 with 3 wall layers on every side, fluid the unit square inside, the
+top 3 rows (corner blocks included) a MOVING_WALL at u = (1, 0), the other walls SOLID_WALL at rest,
+fluid from rest, dynamic viscosity 0.01 with rho = 1 (Re = 100, library default), u_ref = 1, c = 10
+u_ref, "SPH" solver, tvf 0 (library default), Adami 2012 wall BC (``is_bc_trick``), background
+pressure ``eos.p_bg_factor = 0.01``. ldc.yaml fixes dt = 4e-4 at its dx = 0.02 (0.88x the library
+rule there) and t_end = 5; here dt is the library rule at every dx (so that one rule covers all
+resolutions) and the end time is the benchmark's (PySPH's cavity example runs to 10). The cavity
+set-up class below is our own, written to that case's description.
+
 Timing: ``--loop python`` (default) is the library's own driver pattern: a Python loop calling
 the jitted ``advance`` once per step (neighbour-buffer overflow checked every step, reallocating
 as ``simulate`` does). ``--loop scan`` runs the same ``advance`` inside one jitted ``lax.scan``
@@ -31,8 +41,9 @@ as ``simulate`` does). ``--loop scan`` runs the same ``advance`` inside one jitt
 ``advance(0.0, ...)`` call, which also initialises the accelerations as ``simulate`` does) is timed
 separately.
 
-Usage: python run_jaxsph.py --resolution 20 [--problem poiseuille|tgv] [--length 1] [--t-end 0.2]
-                            [--loop python|scan] [--tvf 0] [--out /tmp/jaxsph.json]
+Usage: python run_jaxsph.py --resolution 20 [--problem poiseuille|tgv|cavity]
+                            [--length 1] [--t-end 0.2] [--loop python|scan] [--tvf 0]
+                            [--out /tmp/jaxsph.json]
 """
 
 from __future__ import annotations
@@ -64,24 +75,11 @@ from jax_sph.solver import WCSPH  # noqa: E402
 from jax_sph.utils import Tag, pos_init_cartesian_2d  # noqa: E402
 
 
-class Channel(SimulationSetup):
-    """Body-force-driven channel: fluid 0 <= y - yw <= 1 (yw = n_walls dx), walls outside."""
-
-    def _wall_band(self):
-        return self.cfg.solver.n_walls * self.case.dx
-
-    def _box_size2D(self, n_walls):
-        return np.array([self.special.length, C.HEIGHT + 2 * n_walls * self.case.dx])
+class WalledFromRest(SimulationSetup):
+    """2-D walled set-ups started from rest; no wall normals (no free slip, "SPH" solver)."""
 
     def _box_size3D(self, n_walls):
         raise NotImplementedError("2-D benchmark")
-
-    def _init_pos2D(self, box_size, dx, n_walls):
-        r = pos_init_cartesian_2d(box_size, dx)
-        yw = n_walls * dx
-        wall = (r[:, 1] < yw) | (r[:, 1] > box_size[1] - yw)
-        tag = jnp.where(wall, Tag.SOLID_WALL, Tag.FLUID).astype(int)
-        return r, tag
 
     def _init_walls_2d(self):
         raise NotImplementedError("wall normals are not used (no free slip, SPH solver)")
@@ -94,6 +92,23 @@ class Channel(SimulationSetup):
 
     def _init_velocity3D(self, r):
         return jnp.zeros_like(r)
+
+
+class Channel(WalledFromRest):
+    """Body-force-driven channel: fluid 0 <= y - yw <= 1 (yw = n_walls dx), walls outside."""
+
+    def _wall_band(self):
+        return self.cfg.solver.n_walls * self.case.dx
+
+    def _box_size2D(self, n_walls):
+        return np.array([self.special.length, C.HEIGHT + 2 * n_walls * self.case.dx])
+
+    def _init_pos2D(self, box_size, dx, n_walls):
+        r = pos_init_cartesian_2d(box_size, dx)
+        yw = n_walls * dx
+        wall = (r[:, 1] < yw) | (r[:, 1] > box_size[1] - yw)
+        tag = jnp.where(wall, Tag.SOLID_WALL, Tag.FLUID).astype(int)
+        return r, tag
 
     def _external_acceleration_fn(self, r):
         yw = self._wall_band()
@@ -139,32 +154,69 @@ class TaylorGreen(SimulationSetup):
         return state
 
 
-def make_cfg_tgv(resolution, t_end, tvf):
+class Cavity(WalledFromRest):
+    """Lid-driven cavity: fluid in the unit square inside n_walls wall layers on every side."""
+
+    def _box_size2D(self, n_walls):
+        return np.ones(2) + 2 * n_walls * self.case.dx
+
+    def _init_pos2D(self, box_size, dx, n_walls):
+        r = pos_init_cartesian_2d(box_size, dx)
+        lid = r[:, 1] > box_size[1] - n_walls * dx
+        fluid = jnp.max(jnp.abs(r - jnp.asarray(box_size) / 2), axis=1) < 0.5
+        tag = jnp.where(fluid, Tag.FLUID, Tag.SOLID_WALL)
+        tag = jnp.where(lid, Tag.MOVING_WALL, tag).astype(int)
+        return r, tag
+
+    def _external_acceleration_fn(self, r):
+        return jnp.zeros_like(r)
+
+    def _boundary_conditions_fn(self, state):
+        rest = (state["tag"] == Tag.SOLID_WALL)[:, None]
+        lid = (state["tag"] == Tag.MOVING_WALL)[:, None]
+        u_lid = jnp.array([C.CAVITY_LID_SPEED, 0.0])
+        for k in ("u", "v"):
+            state[k] = jnp.where(rest, 0.0, jnp.where(lid, u_lid, state[k]))
+        for k in ("dudt", "dvdt"):
+            state[k] = jnp.where(rest | lid, 0.0, state[k])
+        return state
+
+
+def base_cfg(name, resolution, t_end):
+    """The library defaults with this benchmark's common settings (float64, CPU, 2-D, dx)."""
     cfg = set_defaults(OmegaConf.create({}))
-    cfg.config = "tgv_bench.yaml"
+    cfg.config = name  # only its base name is used (case name)
     cfg.dtype = "float64"
     cfg.gpu = -1
     cfg.case.dim = 2
     cfg.case.dx = 1.0 / resolution
-    cfg.case.viscosity = 1.0 / C.TGV_RE  # library default 0.01 (Re = 100)
     cfg.solver.t_end = float(t_end)
+    return cfg
+
+
+def make_cfg_cavity(resolution, t_end):
+    cfg = base_cfg("ldc_bench.yaml", resolution, t_end)
+    cfg.case.viscosity = 1.0 / C.CAVITY_RE  # library default 0.01 (Re = 100)
+    cfg.case.u_ref = C.CAVITY_LID_SPEED
+    cfg.solver.is_bc_trick = True
+    cfg.eos.p_bg_factor = 0.01  # cases/ldc.yaml
+    return cfg
+
+
+def make_cfg_tgv(resolution, t_end, tvf):
+    cfg = base_cfg("tgv_bench.yaml", resolution, t_end)
+    cfg.case.viscosity = 1.0 / C.TGV_RE  # library default 0.01 (Re = 100)
     cfg.solver.tvf = float(tvf)
     return cfg
 
 
 def make_cfg(resolution, length, t_end):
-    cfg = set_defaults(OmegaConf.create({}))
-    cfg.config = "channel_bench.yaml"  # only its base name is used (case name)
-    cfg.dtype = "float64"
-    cfg.gpu = -1
-    cfg.case.dim = 2
-    cfg.case.dx = 1.0 / resolution
+    cfg = base_cfg("channel_bench.yaml", resolution, t_end)
     cfg.case.viscosity = C.NU  # dynamic viscosity, rho_ref = 1
     cfg.case.u_ref = 1.0  # steady centreline speed
     cfg.case.c_ref_factor = 10.0
     cfg.case.g_ext_magnitude = C.FORCE
     cfg.case.special = OmegaConf.create({"length": float(length)})
-    cfg.solver.t_end = float(t_end)
     cfg.solver.is_bc_trick = True
     return cfg
 
@@ -176,13 +228,16 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=0.2)
     ap.add_argument("--loop", choices=("python", "scan"), default="python")
     ap.add_argument("--out", default=None)
-    ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
+    ap.add_argument("--problem", choices=("poiseuille", "tgv", "cavity"), default="poiseuille")
     ap.add_argument("--tvf", type=float, default=0.0, help="transport velocity (tgv only)")
     a = ap.parse_args(argv)
 
     if a.problem == "tgv":
         cfg = make_cfg_tgv(a.resolution, a.t_end, a.tvf)
         case = TaylorGreen(cfg)
+    elif a.problem == "cavity":
+        cfg = make_cfg_cavity(a.resolution, a.t_end)
+        case = Cavity(cfg)
     else:
         cfg = make_cfg(a.resolution, a.length, a.t_end)
         case = Channel(cfg)
@@ -261,6 +316,14 @@ def main(argv=None):
         err = C.tgv_errors(r, u, t_final)
         scheme = (f"WCSPH ('SPH' solver, Tait gamma=1, density summation, tvf={a.tvf:g}, "
                   "QSK h=dx; cases/tgv.yaml settings)")
+    elif a.problem == "cavity":
+        off = cfg.solver.n_walls * cfg.case.dx  # the cavity is [off, off + 1]^2 in the box
+        wall = (tag == Tag.SOLID_WALL) | (tag == Tag.MOVING_WALL)
+        err = C.cavity_errors(r - off, u, np.asarray(state["r"])[wall] - off,
+                              np.asarray(state["u"])[wall], cfg.case.dx)
+        scheme = ("WCSPH ('SPH' solver, Tait gamma=1, density summation, tvf=0, "
+                  "p_bg_factor=0.01, Adami 2012 wall BC, QSK h=dx; cases/ldc.yaml settings, "
+                  "dt by the library rule)")
     else:
         yw = cfg.solver.n_walls * cfg.case.dx
         err = C.l2_error(r[:, 1] - yw, u[:, 0], t_final)

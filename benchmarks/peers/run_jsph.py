@@ -8,9 +8,11 @@ jitted ``lax.while_loop`` until the first time level t >= T. Compile (lower + co
 separately; the timed run is the compiled call with ``jax.block_until_ready``.
 ``--problem tgv``: ``jsph.cases.single_phase.taylor_green(re=100, resolution=R, t_end=T)``
 (unit periodic box, started exact on the lattice), errors from ``_common.tgv_errors``.
+``--problem cavity``: ``jsph.cases.single_phase.cavity(re=100, resolution=R, t_end=T)`` (walls
+on all four sides, lid at u = 1 from rest), errors from ``_common.cavity_errors``.
 
-Usage: python run_jsph.py --resolution 20 [--problem poiseuille|tgv] [--length 1] [--t-end 0.2]
-                          [--set KEY=VALUE] [--out /tmp/jsph.json]
+Usage: python run_jsph.py --resolution 20 [--problem poiseuille|tgv|cavity]
+                          [--length 1] [--t-end 0.2] [--set KEY=VALUE] [--out /tmp/jsph.json]
 """
 
 from __future__ import annotations
@@ -34,9 +36,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common as C  # noqa: E402
 
 from jsph.cases.channels import poiseuille  # noqa: E402
-from jsph.cases.single_phase import taylor_green  # noqa: E402
+from jsph.cases.single_phase import cavity, taylor_green  # noqa: E402
 from jsph.config import Numerics, apply_overrides, split_overrides  # noqa: E402
-from jsph.phases import FLUID  # noqa: E402
+from jsph.phases import FLUID, WALL  # noqa: E402
 from jsph.provenance import git_info  # noqa: E402
 from jsph.step import make_stepper  # noqa: E402
 
@@ -67,7 +69,7 @@ def main(argv=None):
     ap.add_argument("--length", type=float, default=1.0)
     ap.add_argument("--t-end", type=float, default=0.2)
     ap.add_argument("--out", default=None)
-    ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
+    ap.add_argument("--problem", choices=("poiseuille", "tgv", "cavity"), default="poiseuille")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a jsph.config.Numerics field, e.g. viscous_time=implicit")
     a = ap.parse_args(argv)
@@ -79,6 +81,8 @@ def main(argv=None):
     if a.problem == "tgv":
         case = taylor_green(re=C.TGV_RE, resolution=a.resolution, t_end=a.t_end,
                             numerics=numerics)
+    elif a.problem == "cavity":
+        case = cavity(re=C.CAVITY_RE, resolution=a.resolution, t_end=a.t_end, numerics=numerics)
     else:
         case = poiseuille(re=1.0, resolution=a.resolution, length=a.length, t_end=a.t_end,
                           numerics=numerics)
@@ -109,6 +113,10 @@ def main(argv=None):
     r, u = np.asarray(s.r)[fluid], np.asarray(s.u)[fluid]
     if a.problem == "tgv":
         err = C.tgv_errors(r, u, t)
+    elif a.problem == "cavity":
+        wall = case.kind == WALL
+        err = C.cavity_errors(r, u, np.asarray(s.r)[wall], np.asarray(case.wall_velocity)[wall],
+                              case.dp)
     else:
         err = C.l2_error(r[:, 1], u[:, 0], t)
     steps = int(k)

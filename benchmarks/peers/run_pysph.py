@@ -29,8 +29,16 @@ no perturbation, hdx = 1, quintic spline, c0 = 10 U, dt = min(0.25 h/(c0 + U), 0
 TVF and 0.25 h/U in the CFL part for SISPH); only its hard-coded end time (tf = 2) is replaced by
 --t-end, and the timing and error measurement wrap it as for the channel.
 
-Usage: python run_pysph.py --resolution 20 [--problem poiseuille|tgv] [--length 1] [--t-end 0.2]
-                           [--scheme tvf|sisph] [--openmp] [--out /tmp/pysph.json]
+``--problem cavity``: PySPH's own example application ``pysph.examples.cavity.LidDrivenCavity``
+run unchanged with ``--nx R --re 100 --scheme tvf|edac`` (its two schemes: TVFScheme, the
+default, and EDACScheme; hdx = 1, quintic spline, c0 = 10 Umax, p0 = pb = c0^2, five ghost layers
+on every side, the solid rows above y = 1 (corner blocks included) moving at u = 1,
+dt = min(0.25 h/(c0 + Umax), 0.125 h^2/nu)); only its end time (tf = 10, set in
+consume_user_options) is replaced by --t-end (compare.py's default for the cavity is also 10).
+
+Usage: python run_pysph.py --resolution 20 [--problem poiseuille|tgv|cavity]
+                           [--length 1] [--t-end 0.2] [--scheme tvf|sisph|edac] [--openmp]
+                           [--out /tmp/pysph.json]
 """
 
 from __future__ import annotations
@@ -139,15 +147,29 @@ def tgv_app_class(t_end):
     return TGVBench
 
 
+def cavity_app_class(t_end):
+    """PySPH's lid-driven cavity example with its end time set to ``t_end``."""
+    from pysph.examples import cavity as example
+
+    class CavityBench(example.LidDrivenCavity):
+        def configure_scheme(self):
+            self.tf = t_end  # consume_user_options hard-codes tf = 10
+            self.c0 = example.c0  # the example's module-level sound speed, for the record
+            super().configure_scheme()
+
+    return CavityBench
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--resolution", type=int, default=20)
     ap.add_argument("--length", type=float, default=1.0)
     ap.add_argument("--t-end", type=float, default=0.2)
-    ap.add_argument("--scheme", choices=("tvf", "sisph"), default="tvf")
+    ap.add_argument("--scheme", choices=("tvf", "sisph", "edac"), default="tvf",
+                    help="edac: the cavity only")
     ap.add_argument("--openmp", action="store_true")
     ap.add_argument("--out", default=None)
-    ap.add_argument("--problem", choices=("poiseuille", "tgv"), default="poiseuille")
+    ap.add_argument("--problem", choices=("poiseuille", "tgv", "cavity"), default="poiseuille")
     ap.add_argument("--viscous-dt", type=float, default=0.125,
                     help="factor C of the viscous limit C h^2/nu (poiseuille; the example's "
                     "0.125, jax-sph's rule is 0.25)")
@@ -160,6 +182,11 @@ def main(argv=None):
     if a.problem == "tgv":
         app = tgv_app_class(a.t_end)(fname="tgv_bench", output_dir=outdir)
         args += ["--nx", str(a.resolution), "--re", str(C.TGV_RE), "--scheme", a.scheme]
+    elif a.problem == "cavity":
+        if a.scheme == "sisph":
+            ap.error("PySPH's cavity example has the schemes tvf and edac")
+        app = cavity_app_class(a.t_end)(fname="cavity_bench", output_dir=outdir)
+        args += ["--nx", str(a.resolution), "--re", str(C.CAVITY_RE), "--scheme", a.scheme]
     else:
         Channel.bench = dict(resolution=a.resolution, length=a.length, t_end=a.t_end,
                              scheme=a.scheme, viscous_dt=a.viscous_dt)
@@ -184,6 +211,13 @@ def main(argv=None):
         err = C.tgv_errors(np.stack([fluid.x[real], y[real]], 1),
                            np.stack([ux[real], fluid.v[real]], 1), t_final)
         app.n_fluid, app.n_wall = int(real.sum()), 0
+    elif a.problem == "cavity":
+        solid = [pa for pa in app.particles if pa.name == "solid"][0]
+        err = C.cavity_errors(np.stack([fluid.x, y], 1), np.stack([ux, fluid.v], 1),
+                              np.stack([solid.x, solid.y], 1), np.stack([solid.u, solid.v], 1),
+                              app.dx)
+        app.n_fluid = fluid.get_number_of_particles()
+        app.n_wall = solid.get_number_of_particles()
     else:
         err = C.l2_error(y, ux, t_final)
     n = app.n_fluid + app.n_wall
@@ -191,7 +225,9 @@ def main(argv=None):
 
     rec = dict(
         code="pysph", problem=a.problem, scheme={"tvf": "TVFScheme (transport-velocity WCSPH)",
-                              "sisph": "SISPHScheme (shifted incompressible SPH, GTVF)"}[a.scheme],
+                              "sisph": "SISPHScheme (shifted incompressible SPH, GTVF)",
+                              "edac": "EDACScheme (entropically damped artificial "
+                                      "compressibility)"}[a.scheme],
         scheme_key=a.scheme, resolution=a.resolution, dx=app.dx, length=a.length,
         t_end=a.t_end, t_final=t_final, n_fluid=int(app.n_fluid), n_wall=int(app.n_wall),
         n_particles=int(n), steps=steps, dt=app.dt,
