@@ -81,33 +81,6 @@ TGV_VARIANTS = [
      None),
     *pysph_variants(None),
 ]
-# the lid-driven cavity: PySPH's example has the TVF and EDAC schemes; jax-sph's python-loop
-# driver (its own pattern, about the scan driver's speed on the other problems) at R <= 20 only
-CAVITY_VARIANTS = [
-    ("jsph", "jsph", "run_jsph.py", [], {}, None),
-    # first-order step of the paper, with the default (extrapolated-pressure) walls: the paper's
-    # zero-gradient walls lose particles in this cavity (experiments/cavity/RESULTS.md)
-    ("jsph paper", "jsph", "run_jsph.py", ["--set", "time_scheme=paper"], {}, None),
-    ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
-    ("jax-sph (python loop)", "jax-sph", "run_jaxsph.py", ["--loop", "python"], {}, 20),
-    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
-    ("pysph EDAC serial", "pysph", "run_pysph.py", ["--scheme", "edac"], {}, None),
-    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
-     {"OMP_NUM_THREADS": "2"}, None),
-    ("pysph EDAC omp2", "pysph", "run_pysph.py", ["--scheme", "edac", "--openmp"],
-     {"OMP_NUM_THREADS": "2"}, None),
-]
-PROBLEM_DEFAULTS = {  # resolutions, extra jsph resolutions, t_end, output file
-    "poiseuille": ("20,30,40", "10,14", 0.2, "peers_cpu2core.json"),
-    "tgv": ("25,50", "10,12,16", 1.0, "peers_tgv_cpu2core.json"),
-    "cavity": ("20,30", "16,40", 10.0, "peers_cavity_cpu2core.json"),
-}
-PROBLEM_VARIANTS = {"poiseuille": "VARIANTS", "tgv": "TGV_VARIANTS", "cavity": "CAVITY_VARIANTS"}
-
-
-def err(rec):
-    """The error a run is matched on: ``error`` (the cavity's Ghia deviation) or ``l2``."""
-    return rec["error"] if rec.get("error") is not None else rec["l2"]
 VARIANTS = [
     ("jsph", "jsph", "run_jsph.py", [], {}, None),
     # the paper's scheme (first-order step, explicit viscous predictor); "jsph" is the default
@@ -128,6 +101,34 @@ VARIANTS = [
     *pysph_variants("omp_max", serial=False, extra=("--viscous-dt", "0.25"),
                     suffix=" jax-sph dt"),
 ]
+
+
+# the lid-driven cavity: PySPH's example has the TVF and EDAC schemes; jax-sph's python-loop
+# driver (its own pattern) is left out: 1.07x its scan driver's time at R = 20 in a first pass
+CAVITY_VARIANTS = [
+    ("jsph", "jsph", "run_jsph.py", [], {}, None),
+    # first-order step of the paper, with the default (extrapolated-pressure) walls: the paper's
+    # zero-gradient walls lose particles in this cavity (experiments/cavity/RESULTS.md)
+    ("jsph paper", "jsph", "run_jsph.py", ["--set", "time_scheme=paper"], {}, None),
+    ("jax-sph (scan)", "jax-sph", "run_jaxsph.py", ["--loop", "scan"], {}, None),
+    ("pysph TVF serial", "pysph", "run_pysph.py", ["--scheme", "tvf"], {}, None),
+    ("pysph EDAC serial", "pysph", "run_pysph.py", ["--scheme", "edac"], {}, None),
+    ("pysph TVF omp2", "pysph", "run_pysph.py", ["--scheme", "tvf", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, None),
+    ("pysph EDAC omp2", "pysph", "run_pysph.py", ["--scheme", "edac", "--openmp"],
+     {"OMP_NUM_THREADS": "2"}, None),
+]
+PROBLEM_DEFAULTS = {  # resolutions, extra jsph resolutions, t_end, output file
+    "poiseuille": ("20,30,40", "10,14", 0.2, "peers_cpu2core.json"),
+    "tgv": ("25,50", "10,12,16", 1.0, "peers_tgv_cpu2core.json"),
+    "cavity": ("20,30", "12,16,40,50", 10.0, "peers_cavity_cpu2core.json"),
+}
+PROBLEM_VARIANTS = {"poiseuille": VARIANTS, "tgv": TGV_VARIANTS, "cavity": CAVITY_VARIANTS}
+
+
+def err(rec):
+    """The error a run is matched on: ``error`` (the cavity's Ghia deviation) or ``l2``."""
+    return rec["error"] if rec.get("error") is not None else rec["l2"]
 
 
 def py(code):
@@ -325,7 +326,7 @@ def main(argv=None):
     args.t_end = args.t_end if args.t_end is not None else d_t
     args.out = args.out or os.path.join(REPO, "benchmarks", "results", d_out)
     resolutions = [int(x) for x in args.resolutions.split(",") if x.strip()]
-    variants = globals()[PROBLEM_VARIANTS[args.problem]]
+    variants = PROBLEM_VARIANTS[args.problem]
     if args.only:
         keys = [k.strip() for k in args.only.split(",")]
         variants = [v for v in variants
@@ -391,7 +392,8 @@ def main(argv=None):
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)
-    os.remove(args.out + ".partial")
+    if os.path.exists(args.out + ".partial"):
+        os.remove(args.out + ".partial")
     print()
     print(table(runs, rat, rat_more))
     print(f"\nwrote {args.out}  (total {result['total_seconds']:.0f} s)")
