@@ -43,6 +43,41 @@ GHIA_V = {
 # a known misprint of Table II; comparisons leave that point out.
 GHIA_V_EXCLUDE = {400: (5,)}
 
+
+def shepard_quintic(src, val, pts, h):
+    """Quintic-kernel Shepard average of ``val`` (M, k) given at ``src`` (M, 2), at ``pts``
+    (P, 2), smoothing length h (support 3 h); returns (averages (P, k), kernel sums (P,)).
+    numpy, in blocks of 512 points; for post-processing (also loaded by path by
+    benchmarks/peers, whose venvs lack jsph)."""
+    src, val, pts = (np.asarray(a, float) for a in (src, val, pts))
+    out, wsum = np.zeros((len(pts), val.shape[1])), np.zeros(len(pts))
+    for k in range(0, len(pts), 512):
+        d = pts[k:k + 512, None, :] - src[None]
+        q = np.sqrt(np.sum(d * d, axis=-1)) / h
+        w = (np.maximum(3 - q, 0) ** 5 - 6 * np.maximum(2 - q, 0) ** 5
+             + 15 * np.maximum(1 - q, 0) ** 5)
+        out[k:k + 512] = w @ val
+        wsum[k:k + 512] = w.sum(1)
+    return out / np.maximum(wsum, 1e-300)[:, None], wsum
+
+
+def ghia_centrelines(r, u, h):
+    """u at the Table I points on x = 0.5 and v at the Table II points on y = 0.5, sampled from
+    particles at r (M, 2) with velocities u (M, 2) by ``shepard_quintic``."""
+    gu = shepard_quintic(r, u, np.stack([np.full_like(GHIA_Y, 0.5), GHIA_Y], -1), h)[0][:, 0]
+    gv = shepard_quintic(r, u, np.stack([GHIA_X, np.full_like(GHIA_X, 0.5)], -1), h)[0][:, 1]
+    return gu, gv
+
+
+def ghia_deviation(re, gu, gv):
+    """Largest |u - u_Ghia| (Table I) and |v - v_Ghia| (Table II) over the interior points (the
+    wall end points and GHIA_V_EXCLUDE left out), for Re = 100, 400 or 1000."""
+    keep_u = np.arange(1, len(GHIA_Y) - 1)
+    keep_v = [k for k in range(1, len(GHIA_X) - 1) if k not in GHIA_V_EXCLUDE.get(int(re), ())]
+    du = np.abs(np.asarray(gu) - GHIA_U[int(re)])[keep_u]
+    dv = np.abs(np.asarray(gv) - GHIA_V[int(re)])[keep_v]
+    return float(du.max()), float(dv.max())
+
 # --- SDM: Feng, Hu & Joseph, "Direct simulation of initial value problems for the motion of
 # solid bodies in a Newtonian fluid. Part 2. Couette and Poiseuille flows", J. Fluid Mech. 277
 # (1994) 271-301, Fig. 2: a neutrally buoyant disc (H = 8 r, Re = U H / nu = 40, Rep = 0.625)

@@ -83,3 +83,59 @@ def test_case_bodies_marked_solid():
     case = builder(**kw, numerics=num)
     assert case.n_bodies == 2
     assert set(np.unique(case.body[case.kind == SOLID])) == {0, 1}
+
+
+def _cavity_lattice(res, layers=5):
+    """Unit-square lattice (i + 1/2) / res with ``layers`` wall layers around it."""
+    dx = 1.0 / res
+    xs = (np.arange(-layers, res + layers) + 0.5) * dx
+    r = np.stack([a.ravel() for a in np.meshgrid(xs, xs)], 1)
+    return r, (r.min(1) > 0) & (r.max(1) < 1), dx
+
+
+def test_ghia_sampling_of_a_linear_field_and_the_deviation():
+    """jsph.reference_data's cavity measure (used by experiments/cavity and benchmarks/peers):
+    the quintic Shepard average (h = 1.33 dx) of a linear field on a uniform lattice with complete
+    support is exact only at the lattice's symmetry points; elsewhere the lattice sum's first
+    moment leaves an error proportional to dx (measured 7.5e-6 times the slope at 20 across,
+    3.7e-6 at 40). Asserted: below 1e-5 times the slope at 20 across and halving with dx (within
+    10 %), i.e. a sampling error far below any deviation compared (>= 0.0137). ghia_deviation of
+    Ghia's own values is 0 and of values shifted by 0.01 is 0.01."""
+    from jsph import reference_data as ref
+
+    errs = []
+    for res in (20, 40):
+        r, _, dx = _cavity_lattice(res)
+        u = np.stack([r[:, 1], -2.0 * r[:, 0]], 1)  # linear, carried by wall particles too
+        gu, gv = ref.ghia_centrelines(r, u, 1.33 * dx)
+        errs.append(max(np.max(np.abs(gu - ref.GHIA_Y)), np.max(np.abs(gv + 2.0 * ref.GHIA_X)) / 2))
+    assert errs[0] < 1e-5 and abs(errs[0] / errs[1] - 2.0) < 0.2, errs
+    assert ref.ghia_deviation(100, ref.GHIA_U[100], ref.GHIA_V[100]) == (0.0, 0.0)
+    du, dv = ref.ghia_deviation(400, ref.GHIA_U[400] + 0.01, ref.GHIA_V[400] - 0.01)
+    assert abs(du - 0.01) < 1e-12 and abs(dv - 0.01) < 1e-12
+
+
+def test_peer_cavity_measure_on_couette_flow():
+    """benchmarks/peers/_common.cavity_errors with walls at their prescribed velocity (0, lid 1)
+    and the Adami extrapolation: for the exact Couette field u = y its u-centreline deviation
+    from u = y stays below 1e-3 lid speeds at 20 and 40 across (measured 4.7e-4 / 2.3e-4; the
+    bias comes from the side walls, whose prescribed 0 does not continue u = y). 1e-3 is a 16th
+    of the smallest peer error compared (0.016), so the measure cannot decide a comparison."""
+    import importlib.util
+    import os
+
+    from jsph import reference_data as ref
+
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        "benchmarks", "peers", "_common.py")
+    spec = importlib.util.spec_from_file_location("_peers_common", path)
+    common = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(common)
+    for res in (20, 40):
+        r, fluid, dx = _cavity_lattice(res)
+        u = np.stack([r[:, 1], np.zeros(len(r))], 1)
+        u_wall = np.where((r[:, 1] > 1)[:, None], [1.0, 0.0], [0.0, 0.0])
+        e = common.cavity_errors(r[fluid], u[fluid], r[~fluid], u_wall[~fluid], dx)
+        dev = np.abs(np.asarray(e["u_centreline"]) - ref.GHIA_Y)[1:-1].max()
+        assert dev < 1e-3, (res, dev)
+        assert np.max(np.abs(e["v_centreline"])) < 1e-12

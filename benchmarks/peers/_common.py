@@ -32,6 +32,7 @@ def _load(module):
 
 
 _AN = _load("analytic")
+_REF = _load("reference_data")
 
 
 def exact_u(y, t):
@@ -84,26 +85,6 @@ CAVITY_LID_SPEED = 1.0
 CAVITY_H_FACTOR = 1.33  # sampling smoothing length / dx for every code (jsph's default h / dp)
 
 
-def _quintic(q):
-    import numpy as np
-
-    q = np.asarray(q)
-    return (np.maximum(3 - q, 0) ** 5 - 6 * np.maximum(2 - q, 0) ** 5
-            + 15 * np.maximum(1 - q, 0) ** 5)
-
-
-def _shepard(src, val, pts, h):
-    import numpy as np
-
-    out, wsum = np.zeros((len(pts), val.shape[1])), np.zeros(len(pts))
-    for k in range(0, len(pts), 512):  # blocks keep the distance table small
-        d = pts[k:k + 512, None, :] - src[None]
-        w = _quintic(np.sqrt(np.sum(d * d, axis=-1)) / h)
-        out[k:k + 512] = w @ val
-        wsum[k:k + 512] = w.sum(1)
-    return out / np.maximum(wsum, 1e-300)[:, None], wsum
-
-
 def cavity_errors(r_fluid, u_fluid, r_wall, u_wall, dx, re=CAVITY_RE):
     """Largest deviation of the centreline velocities from Ghia et al. (1982), measured the same
     way for every code from its particles alone (positions, velocities; the wall particles with
@@ -112,28 +93,20 @@ def cavity_errors(r_fluid, u_fluid, r_wall, u_wall, dx, re=CAVITY_RE):
     * each wall particle gets the no-slip extrapolation 2 u_wall - u~ (Adami, Hu & Adams 2012,
       eqs 22-23), u~ the quintic Shepard average of the fluid velocity at that wall particle;
     * u at Ghia's Table I points on x = 0.5 and v at the Table II points on y = 0.5 are the
-      quintic Shepard averages over fluid and wall particles, h = CAVITY_H_FACTOR dx;
-    * ghia_max_dev_u / _v: the largest |difference| over the interior points (the wall end
-      points left out, as in experiments/cavity), in lid speeds; ``error`` = the larger of the
-      two, the number compare.py matches between codes."""
+      quintic Shepard averages over fluid and wall particles, h = CAVITY_H_FACTOR dx
+      (``jsph.reference_data.ghia_centrelines``, as experiments/cavity uses);
+    * ghia_max_dev_u / _v: ``jsph.reference_data.ghia_deviation`` (interior points), in lid
+      speeds; ``error`` = the larger of the two, the number compare.py matches between codes.
+    The jsph solver's own wall extrapolation is jsph.walls (JAX, on its pair lists)."""
     import numpy as np
 
-    ref = _load("reference_data")
     rf, uf = np.asarray(r_fluid, float)[:, :2], np.asarray(u_fluid, float)[:, :2]
     rw, uw = np.asarray(r_wall, float)[:, :2], np.asarray(u_wall, float)[:, :2]
     h = CAVITY_H_FACTOR * dx
-    u_tilde, wsum = _shepard(rf, uf, rw, h)
+    u_tilde, wsum = _REF.shepard_quintic(rf, uf, rw, h)
     uw_eff = np.where(wsum[:, None] > 0, 2.0 * uw - u_tilde, uw)
-    src, val = np.concatenate([rf, rw]), np.concatenate([uf, uw_eff])
-    py = np.stack([np.full_like(ref.GHIA_Y, 0.5), ref.GHIA_Y], -1)
-    px = np.stack([ref.GHIA_X, np.full_like(ref.GHIA_X, 0.5)], -1)
-    gu = _shepard(src, val, py, h)[0][:, 0]
-    gv = _shepard(src, val, px, h)[0][:, 1]
-    keep_u = np.arange(1, len(ref.GHIA_Y) - 1)
-    keep_v = [k for k in range(1, len(ref.GHIA_X) - 1)
-              if k not in ref.GHIA_V_EXCLUDE.get(int(re), ())]
-    du = float(np.max(np.abs(gu - ref.GHIA_U[int(re)])[keep_u]))
-    dv = float(np.max(np.abs(gv - ref.GHIA_V[int(re)])[keep_v]))
+    gu, gv = _REF.ghia_centrelines(np.concatenate([rf, rw]), np.concatenate([uf, uw_eff]), h)
+    du, dv = _REF.ghia_deviation(re, gu, gv)
     return dict(error=max(du, dv), error_measure="largest |centreline velocity - Ghia 1982| "
                 "(u on x = 0.5, v on y = 0.5, interior points), lid speeds",
                 ghia_max_dev_u=du, ghia_max_dev_v=dv, u_centreline=gu.tolist(),

@@ -127,7 +127,8 @@ PROBLEM_VARIANTS = {"poiseuille": VARIANTS, "tgv": TGV_VARIANTS, "cavity": CAVIT
 
 
 def err(rec):
-    """The error a run is matched on: ``error`` (the cavity's Ghia deviation) or ``l2``."""
+    """The error a run is matched on: ``error`` (the cavity's Ghia deviation) or ``l2``. A failed
+    run's message is under ``failure``, so ``error`` is always a number."""
     return rec["error"] if rec.get("error") is not None else rec["l2"]
 
 
@@ -159,13 +160,13 @@ def run_one(label, code, script, extra, env_extra, res, args, tmp):
                            cwd=HERE)
     except subprocess.TimeoutExpired:
         return dict(label=label, code=code, resolution=res, ok=False,
-                    error=f"timeout after {args.timeout} s")
+                    failure=f"timeout after {args.timeout} s")
     elapsed = time.perf_counter() - t0
     if p.returncode != 0 or not os.path.exists(out):
         tail = (p.stdout + p.stderr)[-3000:]
         print(tail, flush=True)
         return dict(label=label, code=code, resolution=res, ok=False, returncode=p.returncode,
-                    error=tail)
+                    failure=tail)
     with open(out) as f:
         rec = json.load(f)
     rec.update(label=label, ok=True, process_seconds=elapsed, command=" ".join(cmd))
@@ -249,7 +250,7 @@ def table(runs, rat, rat_more=()):
     for r in runs:
         if not r.get("ok"):
             lines.append(f"{r['label']:24s} {r['resolution']:3d}  FAILED: "
-                         f"{str(r.get('error', ''))[-80:]!r}")
+                         f"{str(r.get('failure', ''))[-80:]!r}")
             continue
         ratio = same.get((r["label"], r["resolution"]))
         lines.append(

@@ -43,36 +43,6 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
-def quintic(q):
-    return np.where(q < 3, np.maximum(3 - q, 0) ** 5 - 6 * np.maximum(2 - q, 0) ** 5
-                    + 15 * np.maximum(1 - q, 0) ** 5, 0.0)
-
-
-def sample(r, u, pts, h):
-    """Shepard average of u (M, 2) at pts (P, 2) with the quintic kernel of smoothing length h."""
-    d = pts[:, None, :] - r[None]
-    w = quintic(np.sqrt(np.sum(d * d, axis=-1)) / h)
-    return (w @ u) / np.maximum(w.sum(1), 1e-300)[:, None]
-
-
-def centrelines(r, u, h):
-    gu = sample(r, u, np.stack([np.full_like(reference_data.GHIA_Y, 0.5),
-                                reference_data.GHIA_Y], -1), h)[:, 0]
-    gv = sample(r, u, np.stack([reference_data.GHIA_X,
-                                np.full_like(reference_data.GHIA_X, 0.5)], -1), h)[:, 1]
-    return gu, gv
-
-
-def ghia_deviation(re, gu, gv):
-    """Largest |u - u_Ghia| (Table I) and |v - v_Ghia| (Table II) at the interior points."""
-    keep_u = np.arange(1, len(reference_data.GHIA_Y) - 1)
-    keep_v = [k for k in range(1, len(reference_data.GHIA_X) - 1)
-              if k not in reference_data.GHIA_V_EXCLUDE.get(re, ())]
-    du = np.abs(gu - reference_data.GHIA_U[re])[keep_u]
-    dv = np.abs(gv - reference_data.GHIA_V[re])[keep_v]
-    return float(du.max()), float(dv.max())
-
-
 def run_one(spec, resume):
     num = Numerics(**spec["numerics"])
     re, res = spec["re"], spec["resolution"]
@@ -99,17 +69,18 @@ def run_one(spec, resume):
         surf.append(s_ / case.dp)
         part.append(p_ / case.dp)
     rk, uk = np.asarray(fr["position"][-1]), np.asarray(fr["velocity"][-1])
-    gu, gv = centrelines(rk, uk, h)
+    gu, gv = reference_data.ghia_centrelines(rk, uk, h)
     history = {"t": [], "max_dev_u": [], "max_dev_v": []}
     if int(re) in reference_data.GHIA_U:  # the deviation at every 10th frame (500 steps)
         for k in list(range(0, len(times), 10)) + [len(times) - 1]:
-            du, dv = ghia_deviation(int(re), *centrelines(np.asarray(fr["position"][k]),
-                                                         np.asarray(fr["velocity"][k]), h))
+            du, dv = reference_data.ghia_deviation(int(re), *reference_data.ghia_centrelines(
+                np.asarray(fr["position"][k]), np.asarray(fr["velocity"][k]), h))
             history["t"].append(float(times[k]))
             history["max_dev_u"].append(du)
             history["max_dev_v"].append(dv)
     k0 = int(np.searchsorted(times, 0.9 * times[-1]))
-    gu0, gv0 = centrelines(np.asarray(fr["position"][k0]), np.asarray(fr["velocity"][k0]), h)
+    gu0, gv0 = reference_data.ghia_centrelines(np.asarray(fr["position"][k0]),
+                                               np.asarray(fr["velocity"][k0]), h)
     row = {"key": key, "scheme": spec["scheme"], "numerics": spec["numerics"], "re": re,
            "resolution": res, "n_particles": case.n, "t_end": float(times[-1]),
            "t_end_requested": spec["t_end"], "ghia_history": history,
@@ -121,7 +92,8 @@ def run_one(spec, resume):
            "u_centreline": gu.tolist(), "v_centreline": gv.tolist(),
            "clearance_history": {"t": times.tolist(), "surface_dp": surf, "wall_particle_dp": part}}
     if int(re) in reference_data.GHIA_U:
-        row["ghia_max_dev_u"], row["ghia_max_dev_v"] = ghia_deviation(int(re), gu, gv)
+        row["ghia_max_dev_u"], row["ghia_max_dev_v"] = reference_data.ghia_deviation(
+            int(re), gu, gv)
     return row
 
 
