@@ -4,7 +4,9 @@ Lid-driven cavity: Ghia, Ghia & Shin, "High-Re solutions for incompressible flow
 Navier-Stokes equations and a multigrid method", J. Comput. Phys. 48 (1982) 387-411: Table I
 (u on the vertical centreline x = 0.5) and Table II (v on the horizontal centreline y = 0.5), for a
 unit square with the lid y = 1 moving at u = 1 (129 x 129 grid for Re <= 3200). Values
-transcribed from the paper's tables.
+transcribed from the paper's tables. With them, the numpy measure that compares particle
+velocities with them (``shepard_quintic``, ``ghia_centrelines``, ``ghia_deviation``), used by
+experiments/cavity and benchmarks/peers.
 """
 
 from __future__ import annotations
