@@ -7,9 +7,15 @@ within 10 % of its speed:
     PYTHONPATH=/path/to/old/checkout python benchmarks/bench_step_ab.py
     PYTHONPATH=/path/to/new/checkout python benchmarks/bench_step_ab.py
 
-Prints one JSON line (the jsph it imported, the particle count, seconds per step).
+``--case channel --size 20000`` times the periodic Poiseuille channel of bench_core.py (40
+particles across, started from the steady profile) at about that many particles instead;
+``--case duct`` the 3-D duct Poiseuille flow at 14 across (``jsph.cases.three_d.duct``, 6776
+particles, walls on four faces).
+
+Prints one JSON line (the jsph it imported, the case, the particle count, seconds per step).
 """
 
+import argparse
 import json
 import time
 
@@ -25,8 +31,32 @@ from jsph.config import Numerics  # noqa: E402
 from jsph.step import make_rollout, make_stepper  # noqa: E402
 
 
+def channel_case(target: int, res: int = 40):
+    """The developed Poiseuille channel of bench_core.py at about ``target`` particles."""
+    from jsph.cases.box import build_box
+
+    nx = max(int(round(target / (res + 8))), 8)
+    return build_box(
+        "poiseuille", nx / res, 1.0, 1.0 / res, 1.0,
+        sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
+        body_force=(8.0, 0.0), t_end=1.0,
+        initial_velocity=lambda q: np.stack([4.0 * q[:, 1] * (1.0 - q[:, 1]),
+                                             np.zeros(len(q))], axis=-1))
+
+
 def main():
-    case = sdd.build(resolution=6.0)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", choices=("sdd", "channel", "duct"), default="sdd")
+    ap.add_argument("--size", type=int, default=20000, help="channel: target particle count")
+    args = ap.parse_args()
+    if args.case == "sdd":
+        case = sdd.build(resolution=6.0)
+    elif args.case == "channel":
+        case = channel_case(args.size)
+    else:
+        from jsph.cases.three_d import duct
+
+        case = duct(resolution=14)
     st = make_stepper(case, Numerics())
     s = st.init(case.params)
     nb = st.allocate(s)
@@ -39,7 +69,7 @@ def main():
         (s, nb), d = roll(s, nb, case.params)
         jax.block_until_ready(s.r)
         times.append(time.perf_counter() - t0)
-    print(json.dumps({"jsph": jsph.__file__, "n_particles": case.n,
+    print(json.dumps({"jsph": jsph.__file__, "case": args.case, "n_particles": case.n,
                       "min_s_per_step": min(times) / 10, "all_s_per_step": [t / 10 for t in times],
                       "overflow": bool(np.any(d.overflow))}))
 

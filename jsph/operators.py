@@ -11,7 +11,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from jsph import kernels
-from jsph.pairs import Pairs, pair_sum
+from jsph.pairs import Pairs, at_i, pair_dot, pair_outer, pair_sum, vdot
 
 
 def laplacian_constant(dim: int) -> float:
@@ -36,9 +36,8 @@ def correction_tensor(pairs: Pairs, psi):
 
     Returns (N, d, d).
     """
-    n = psi.shape[0]
-    vals = -pairs.x_ij[:, :, None] * pairs.grad_w[:, None, :] / psi[pairs.j][:, None, None]
-    return pair_sum(pairs, vals, n)
+    n = psi.shape[0]  # grad W = F x_ij, so the pair term is -F / psi_j x_ij x_ij^T
+    return pair_outer(pairs, pairs.x_ij, pairs.x_ij, -pairs.f_ij / psi[pairs.j], n)
 
 
 def invert_2x2(a):
@@ -87,18 +86,18 @@ def gradient(pairs: Pairs, f, psi, a_inv, pair_weight=None):
     is how walls impose zero normal gradient of pressure). Returns (N, d).
     """
     n = f.shape[0]
-    df = (f[pairs.j] - f[pairs.i]) / psi[pairs.j]
+    df = (f[pairs.j] - at_i(pairs, f)) / psi[pairs.j] * pairs.f_ij
     if pair_weight is not None:
         df = df * pair_weight
-    b = pair_sum(pairs, df[:, None] * pairs.grad_w, n)  # b^l
+    b = pair_dot(pairs, df, pairs.x_ij, n)  # b^l = sum_j df_ij F_ij x_ij^l
     return jnp.einsum("nl,nlk->nk", b, a_inv)
 
 
 def velocity_gradient(pairs: Pairs, u, psi, a_inv):
     """Corrected velocity gradient G_i^{mk} = du^m/dx^k (eq 13 applied per component). (N, d, d)."""
     n = u.shape[0]
-    du = (u[pairs.j] - u[pairs.i]) / psi[pairs.j][:, None]
-    b = pair_sum(pairs, du[:, :, None] * pairs.grad_w[:, None, :], n)  # B^{ml}
+    du = u[pairs.j] - at_i(pairs, u)
+    b = pair_outer(pairs, du, pairs.x_ij, pairs.f_ij / psi[pairs.j], n)  # B^{ml}
     return jnp.einsum("nml,nlk->nmk", b, a_inv)
 
 
@@ -125,8 +124,8 @@ def scalar_laplacian(pairs: Pairs, f, phi, psi, a):
     f, phi, psi: (N,); a: (N, d, d). Returns (N,).
     """
     n = f.shape[0]
-    phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
-    terms = phi_ij / psi[pairs.j] * (f[pairs.i] - f[pairs.j]) * pairs.f_ij
+    phi_ij = harmonic_mean(at_i(pairs, phi), phi[pairs.j])
+    terms = phi_ij / psi[pairs.j] * (at_i(pairs, f) - f[pairs.j]) * pairs.f_ij
     return laplacian_factor(a) * pair_sum(pairs, terms, n)
 
 
@@ -140,12 +139,11 @@ def vector_laplacian(pairs: Pairs, u, phi, psi, a, pair_weight=None):
     (see :func:`rigid_pair_weight`). u: (N, d) -> (N, d).
     """
     n = u.shape[0]
-    phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
+    phi_ij = harmonic_mean(at_i(pairs, phi), phi[pairs.j])
     coef = phi_ij / psi[pairs.j] * pairs.f_ij
     if pair_weight is not None:
         coef = coef * pair_weight
-    terms = coef[:, None] * (u[pairs.i] - u[pairs.j])
-    return laplacian_factor(a)[:, None] * pair_sum(pairs, terms, n)
+    return laplacian_factor(a)[:, None] * pair_dot(pairs, coef, at_i(pairs, u) - u[pairs.j], n)
 
 
 def vector_laplacian_central(pairs: Pairs, u, phi, psi, a_inv, pair_weight=None):
@@ -161,12 +159,12 @@ def vector_laplacian_central(pairs: Pairs, u, phi, psi, a_inv, pair_weight=None)
     (:func:`laplacian_constant`). u: (N, d); a_inv: (N, d, d). Returns (N, d).
     """
     n = u.shape[0]
-    phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
+    phi_ij = harmonic_mean(at_i(pairs, phi), phi[pairs.j])
     coef = laplacian_constant(pairs.dim) * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
     if pair_weight is not None:
         coef = coef * pair_weight
-    proj = jnp.sum((u[pairs.i] - u[pairs.j]) * pairs.x_ij, axis=-1)
-    b = pair_sum(pairs, (coef * proj)[:, None] * pairs.x_ij, n)  # b^l
+    proj = vdot(at_i(pairs, u) - u[pairs.j], pairs.x_ij)
+    b = pair_dot(pairs, coef * proj, pairs.x_ij, n)  # b^l
     return jnp.einsum("nl,nlm->nm", b, a_inv)
 
 
@@ -174,20 +172,20 @@ def vector_laplacian_hybrid(pairs: Pairs, u, phi, psi, a, a_inv, central_rows,
                             pair_weight=None):
     """Row i of :func:`vector_laplacian_central` where ``central_rows`` (N,) bool, of
     :func:`vector_laplacian` elsewhere, in one pass over the pairs: each row takes one form, so
-    its pair terms are computed in that form only and summed once (the same values, summed in
-    the same order, as the two functions give). u: (N, d) -> (N, d)."""
+    the pair terms of the other form are zeroed before the two contractions (the same values as
+    the two functions give, to rounding). u: (N, d) -> (N, d)."""
     n = u.shape[0]
-    phi_ij = harmonic_mean(phi[pairs.i], phi[pairs.j])
+    phi_ij = harmonic_mean(at_i(pairs, phi), phi[pairs.j])
     coef = phi_ij / psi[pairs.j] * pairs.f_ij
     coef_c = laplacian_constant(pairs.dim) * phi_ij / psi[pairs.j] * pairs.f_ij / pairs.r**2
     if pair_weight is not None:
         coef = coef * pair_weight
         coef_c = coef_c * pair_weight
-    du = u[pairs.i] - u[pairs.j]
-    proj = jnp.sum(du * pairs.x_ij, axis=-1)
-    terms = jnp.where(central_rows[pairs.i][:, None], (coef_c * proj)[:, None] * pairs.x_ij,
-                      coef[:, None] * du)
-    b = pair_sum(pairs, terms, n)
+    du = at_i(pairs, u) - u[pairs.j]
+    proj = vdot(du, pairs.x_ij)
+    central_i = at_i(pairs, central_rows)
+    b = (pair_dot(pairs, jnp.where(central_i, coef_c * proj, 0.0), pairs.x_ij, n)
+         + pair_dot(pairs, jnp.where(central_i, 0.0, coef), du, n))
     return jnp.where(central_rows[:, None], jnp.einsum("nl,nlm->nm", b, a_inv),
                      laplacian_factor(a)[:, None] * b)
 
@@ -199,7 +197,7 @@ def vector_laplacian_diagonal(pairs: Pairs, phi, psi, a, pair_weight=None):
     (an extrapolated wall velocity) is not counted. Used to precondition the implicit viscous
     solve (``jsph.step``)."""
     n = psi.shape[0]
-    coef = harmonic_mean(phi[pairs.i], phi[pairs.j]) / psi[pairs.j] * pairs.f_ij
+    coef = harmonic_mean(at_i(pairs, phi), phi[pairs.j]) / psi[pairs.j] * pairs.f_ij
     if pair_weight is not None:
         coef = coef * pair_weight
     d = laplacian_factor(a) * pair_sum(pairs, coef, n)
@@ -211,12 +209,11 @@ def vector_laplacian_central_diagonal(pairs: Pairs, phi, psi, a_inv, pair_weight
     sum_l (8 sum_j phi_ij / psi_j F_ij / r_ij^2 x_ij^m x_ij^l) a_inv_i^{lm}. (N, d). Same caveat
     as :func:`vector_laplacian_diagonal`."""
     n = psi.shape[0]
-    coef = (laplacian_constant(pairs.dim) * harmonic_mean(phi[pairs.i], phi[pairs.j])
+    coef = (laplacian_constant(pairs.dim) * harmonic_mean(at_i(pairs, phi), phi[pairs.j])
             / psi[pairs.j] * pairs.f_ij / pairs.r**2)
     if pair_weight is not None:
         coef = coef * pair_weight
-    xx = pairs.x_ij[:, :, None] * pairs.x_ij[:, None, :]  # x^m x^l
-    s = pair_sum(pairs, coef[:, None, None] * xx, n)  # (N, m, l)
+    s = pair_outer(pairs, pairs.x_ij, pairs.x_ij, coef, n)  # (N, m, l): sum coef x^m x^l
     return jnp.einsum("nml,nlm->nm", s, a_inv)
 
 
@@ -231,7 +228,7 @@ def rigid_pair_weight(pairs: Pairs, is_solid, body):
     same-body pairs weight 0 restores the property of eq (14) exactly while keeping the isotropic,
     quadratic-exact form (15) for every fluid and fluid-solid pair.
     """
-    same = is_solid[pairs.i] & is_solid[pairs.j] & (body[pairs.i] == body[pairs.j])
+    same = at_i(pairs, is_solid) & is_solid[pairs.j] & (at_i(pairs, body) == body[pairs.j])
     return jnp.where(same, 0.0, 1.0).astype(pairs.r.dtype)
 
 
@@ -250,10 +247,10 @@ def shifting_displacement(pairs: Pairs, n: int, u_max, dt, zeta, movable, cap=No
     m = pairs.mask.astype(pairs.r.dtype)
     count = pair_sum(pairs, m, n)
     r_av = pair_sum(pairs, m * pairs.r, n) / jnp.maximum(count, 1.0)
-    s = pair_sum(pairs, (m / pairs.r**3)[:, None] * pairs.x_ij, n)
+    s = pair_dot(pairs, m / pairs.r**3, pairs.x_ij, n)
     dr = zeta * u_max * dt * (r_av**2)[:, None] * s
     if cap is not None:
-        mag2 = jnp.sum(dr * dr, axis=-1)
+        mag2 = vdot(dr, dr)
         lim = cap * r_av
         big = mag2 > lim * lim
         scale = lim / jnp.sqrt(jnp.where(big, mag2, 1.0))  # double-where: finite gradient at 0

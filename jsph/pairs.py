@@ -3,7 +3,8 @@
 Contract: ``make_neighbor_fns`` wraps ``jax_md.space.periodic`` and ``jax_md.partition`` (sparse format,
 both directions of every pair listed, padding index N). ``pair_geometry`` turns a neighbour list and
 positions into a :class:`Pairs` pytree with kernel values, masked so padded and out-of-support pairs
-contribute exactly zero. All per-particle sums go through :func:`pair_sum`.
+contribute exactly zero. All per-particle sums go through :func:`pair_sum` (or its contractions
+:func:`pair_dot` and :func:`pair_outer`); :func:`at_i` reads a particle's own value on its pairs.
 
 Layouts: the time step uses the row layout (``width`` given): the in-support pairs of particle i
 fill the slots i * width ... (i + 1) * width - 1 of the buffer, padded with masked self-pairs, so a
@@ -207,12 +208,13 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None,
     i, j = idx[1], idx[0]
     support = kernels.QUINTIC_SUPPORT * h
 
-    def geo(i, j):
+    def geo(i, j, r_i=None):
         valid = (i < n) & (j < n)
         ii = jnp.where(valid, i, n - 1)
         jj = jnp.where(valid, j, n - 1)
-        x_ij = jax.vmap(displacement)(positions[ii], positions[jj])
-        r2 = jnp.sum(x_ij * x_ij, axis=-1)
+        r_i = positions[ii] if r_i is None else r_i
+        x_ij = jax.vmap(displacement)(r_i, positions[jj])
+        r2 = vdot(x_ij, x_ij)
         mask = valid & (r2 < support * support) & (r2 > 0.0)
         return ii, jj, x_ij, r2, mask
 
@@ -227,7 +229,8 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None,
         own = jnp.broadcast_to(jnp.arange(n, dtype=ii.dtype)[:, None], (n, width))
         cj = own.at[row, slot].set(jj.astype(ii.dtype), mode="drop")
         overflow = jnp.max(counts, initial=0) > width
-        ii, jj, x_ij, r2, mask = geo(own.reshape(-1), cj.reshape(-1))
+        r_own = jnp.broadcast_to(positions[:, None], (n, width, dim)).reshape(-1, dim)
+        ii, jj, x_ij, r2, mask = geo(own.reshape(-1), cj.reshape(-1), r_own)  # rows: no i gather
     elif capacity is not None:
         pos = jnp.cumsum(mask) - 1
         target = jnp.where(mask, pos, capacity)  # out-of-range targets are dropped
@@ -245,10 +248,57 @@ def pair_geometry(positions, idx, displacement, h, capacity: int | None = None,
                  sorted=capacity is not None or width is not None, width=width)
 
 
+def vdot(a, b):
+    """sum_k a^k b^k over the last (space) axis, written out component by component: on XLA:CPU
+    a reduction over an axis of length 2 or 3 ran about 10x slower than the explicit sum (pair
+    arrays of the 20k-particle channel, float64, 2-core CPU: 10 ms against 1.1 ms)."""
+    out = a[..., 0] * b[..., 0]
+    for k in range(1, a.shape[-1]):
+        out = out + a[..., k] * b[..., k]
+    return out
+
+
 def pair_sum(pairs: Pairs, values, n):
-    """sum_j values_ij into particle i (values zero on masked pairs): a row sum in the row
-    layout, otherwise segment_sum over Pairs.i."""
+    """sum_j values_ij into particle i (values zero on masked pairs): in the row layout a
+    contraction of the row axis (a dot with ones for floating values, which XLA:CPU runs as a
+    vectorised matrix product; a plain row sum for integer or boolean ones), otherwise
+    segment_sum over Pairs.i. Measured on the 20k-particle channel (float64, 2-core CPU): a
+    (P, d) sum 8 ms as a contraction against 51 ms as ``jnp.sum`` of the reshaped rows."""
     if pairs.width is not None:
-        return jnp.sum(values.reshape((n, pairs.width) + values.shape[1:]), axis=1)
+        rows = values.reshape((n, pairs.width, -1))
+        if jnp.issubdtype(values.dtype, jnp.floating):
+            out = jnp.einsum("nwk,w->nk", rows, jnp.ones((pairs.width,), values.dtype))
+        else:
+            out = jnp.sum(rows, axis=1)
+        return out.reshape((n,) + values.shape[1:])
     return jax.ops.segment_sum(values, pairs.i, num_segments=n,
                                indices_are_sorted=pairs.sorted)
+
+
+def at_i(pairs: Pairs, f):
+    """f_i on every pair, (P, ...) for f (N, ...): in the row layout a broadcast of each
+    particle's value over its row (no gather), otherwise ``f[pairs.i]``."""
+    if pairs.width is not None:
+        n = f.shape[0]
+        rows = jnp.broadcast_to(f[:, None], (n, pairs.width) + f.shape[1:])
+        return rows.reshape((n * pairs.width,) + f.shape[1:])
+    return f[pairs.i]
+
+
+def pair_dot(pairs: Pairs, s, v, n):
+    """sum_j s_ij v_ij^l: the pair sum of a scalar (P,) times a vector (P, d) field, (N, d),
+    through :func:`pair_sum` (a batched contraction "nw,nwl->nl" ran 4x slower on XLA:CPU)."""
+    return pair_sum(pairs, s[:, None] * v, n)
+
+
+def pair_outer(pairs: Pairs, a, b, s, n):
+    """sum_j s_ij a_ij^m b_ij^l: the pair sum of an outer product of two vectors (P, d) weighted
+    by a scalar (P,), (N, d, d). In the row layout one contraction over the row axis (on the
+    20k-particle channel, float64, 2-core CPU: 8 ms for the correction tensor of eq (17)
+    against 68 ms as a row sum of the (P, d, d) products)."""
+    if pairs.width is not None:  # scalar folded into a first: a two-operand contraction (the
+        # three-operand einsum ran 3-4x slower on XLA:CPU)
+        w, d = pairs.width, a.shape[-1]
+        return jnp.einsum("nwm,nwl->nml", (s[:, None] * a).reshape(n, w, d), b.reshape(n, w, d))
+    vals = s[:, None, None] * a[:, :, None] * b[:, None, :]
+    return jax.ops.segment_sum(vals, pairs.i, num_segments=n, indices_are_sorted=pairs.sorted)

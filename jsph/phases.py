@@ -9,7 +9,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from jsph import kernels
-from jsph.pairs import Pairs, pair_sum
+from jsph.pairs import Pairs, at_i, pair_sum
 
 FLUID, WALL, SOLID = 0, 1, 2
 
@@ -57,7 +57,7 @@ def body_colors(pairs: Pairs, kind, body, h):
     n = kind.shape[0]
     w0 = kernels.cubic_w(0.0, h, pairs.dim)
     solid_j = kind[pairs.j] == SOLID
-    same = solid_j & (body[pairs.j] == body[pairs.i]) & (kind[pairs.i] == SOLID)
+    same = solid_j & (body[pairs.j] == at_i(pairs, body)) & (at_i(pairs, kind) == SOLID)
     other = solid_j & ~same
     den = pair_sum(pairs, pairs.wc, n) + w0
     own = (pair_sum(pairs, pairs.wc * same, n) + w0 * (kind == SOLID)) / den

@@ -28,7 +28,7 @@ import jax.numpy as jnp
 from jax.scipy.sparse.linalg import cg
 
 from jsph import multigrid, operators
-from jsph.pairs import Pairs, pair_sum
+from jsph.pairs import Pairs, at_i, pair_sum, vdot
 
 
 def ppe_weights(pairs: Pairs, psi, rho_plus, active, wall_unknowns: bool = False):
@@ -42,19 +42,19 @@ def ppe_weights(pairs: Pairs, psi, rho_plus, active, wall_unknowns: bool = False
     Returns (P,).
     """
     phi = 1.0 / rho_plus
-    phi_ij = operators.harmonic_mean(phi[pairs.i], phi[pairs.j])
+    phi_ij = operators.harmonic_mean(at_i(pairs, phi), phi[pairs.j])
     if wall_unknowns:  # wall particles are unknowns too: every pair but wall-wall is coupled
-        both = (active[pairs.i] | active[pairs.j]) & pairs.mask
+        both = (at_i(pairs, active) | active[pairs.j]) & pairs.mask
     else:
-        both = active[pairs.i] & active[pairs.j] & pairs.mask
-    w = -phi_ij * pairs.f_ij / (psi[pairs.i] * psi[pairs.j])
+        both = at_i(pairs, active) & active[pairs.j] & pairs.mask
+    w = -phi_ij * pairs.f_ij / (at_i(pairs, psi) * psi[pairs.j])
     return jnp.where(both, w, 0.0)
 
 
 def ppe_apply(pairs: Pairs, weights, active, p):
     """A p: sum_j w_ij (p_i - p_j) on active rows, p_i on wall rows. (N,) -> (N,)."""
     n = p.shape[0]
-    lap = pair_sum(pairs, weights * (p[pairs.i] - p[pairs.j]), n)
+    lap = pair_sum(pairs, weights * (at_i(pairs, p) - p[pairs.j]), n)
     return jnp.where(active, lap, p)
 
 
@@ -93,11 +93,11 @@ def wall_pressure_rhs(pairs: Pairs, weights, rho, acc, u_rel, normal, dt, n: int
     (the mirrored wall velocity in the divergence source still disturbs that rest state in a
     full step: see ``Numerics.wall_pressure``). Returns (N,) (only the wall rows are used).
     """
-    nrm = normal[pairs.i]
-    xn = jnp.sum(pairs.x_ij * nrm, axis=-1)
-    un = jnp.sum(u_rel[pairs.j] * nrm, axis=-1)
-    x_t = pairs.x_ij - xn[:, None] * nrm
-    term = rho[pairs.j] * un * xn / dt + jnp.sum(acc[pairs.j] * x_t, axis=-1)
+    nrm = at_i(pairs, normal)
+    xn = vdot(pairs.x_ij, nrm)
+    un = vdot(u_rel[pairs.j], nrm)
+    acc_j = acc[pairs.j]  # acc_j . x_t with x_t = x_ij - (x_ij . n_i) n_i
+    term = rho[pairs.j] * un * xn / dt + vdot(acc_j, pairs.x_ij) - xn * vdot(acc_j, nrm)
     return pair_sum(pairs, weights * term, n)
 
 
@@ -151,10 +151,10 @@ def assemble_ppe(pairs: Pairs, weights, active, width: int | None = None) -> PPE
     at -9e10, and rounding of it left the true residual at 5e-6 after CG had met 1e-6.
     """
     n = active.shape[0]
-    coupled = pairs.mask & active[pairs.i] & active[pairs.j]
+    coupled = pairs.mask & at_i(pairs, active) & active[pairs.j]
     sums = pair_sum(pairs, jnp.where(coupled, jax.lax.stop_gradient(weights), 0.0), n)
     loose = active & (sums < ROW_FLOOR * jnp.max(jnp.where(active, sums, 0.0)))
-    coupled = coupled & ~loose[pairs.i] & ~loose[pairs.j]
+    coupled = coupled & ~at_i(pairs, loose) & ~loose[pairs.j]
     if pairs.width is not None and width is None:  # the pairs are in row layout already
         k = pairs.width
         w_ell = jnp.where(coupled, weights, 0.0).reshape(n, k)

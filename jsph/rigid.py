@@ -15,7 +15,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from jsph.pairs import Pairs, pair_sum
+from jsph.pairs import Pairs, at_i, pair_dot
 from jsph.phases import SOLID, WALL
 
 
@@ -236,7 +236,7 @@ def _colour_weighted_push(pairs: Pairs, kind, partner, ratio, coefficient, dp):
     on the solid particles (the form of eq 27). (N, d)."""
     n = kind.shape[0]
     sel = partner & (pairs.wc > 0)
-    s = pair_sum(pairs, jnp.where(sel[:, None], pairs.x_ij, 0.0), n) / dp
+    s = pair_dot(pairs, sel.astype(pairs.x_ij.dtype), pairs.x_ij, n) / dp
     return jnp.where((kind == SOLID)[:, None], coefficient * ratio[:, None] * s, 0.0)
 
 
@@ -248,8 +248,8 @@ def repulsive_force(pairs: Pairs, kind, body, own_color, other_color, dp, c_r):
     neighbouring bodies the colour ratio uses the summed colour of all other bodies.
     Zero unless c^beta_i > 0. Returns (N, d) (force per unit volume, dimensionless).
     """
-    other = ((kind[pairs.i] == SOLID) & (kind[pairs.j] == SOLID)
-             & (body[pairs.i] != body[pairs.j]))
+    other = ((at_i(pairs, kind) == SOLID) & (kind[pairs.j] == SOLID)
+             & (at_i(pairs, body) != body[pairs.j]))
     ratio = other_color / jnp.where(own_color > 0, own_color, 1.0)
     return _colour_weighted_push(pairs, kind, other, ratio, c_r, dp)
 
@@ -261,7 +261,7 @@ def wall_contact_force(pairs: Pairs, kind, own_color, wall_colour, dp, c_w):
     wall particles j within the colour support (2h); c^w is the wall colour
     (:func:`jsph.phases.wall_color`). It pushes a body away from a wall it comes within about
     2h of, as eq (27) pushes bodies apart, and is zero farther away. (N, d), per unit volume."""
-    walls = (kind[pairs.i] == SOLID) & (kind[pairs.j] == WALL)
+    walls = (at_i(pairs, kind) == SOLID) & (kind[pairs.j] == WALL)
     ratio = wall_colour / jnp.where(own_color > 0, own_color, 1.0)
     return _colour_weighted_push(pairs, kind, walls, ratio, c_w, dp)
 

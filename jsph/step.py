@@ -42,6 +42,7 @@ from jsph.pairs import (
     pair_sum,
     row_width,
     support_capacity,
+    vdot,
 )
 from jsph.phases import FLUID, SOLID, WALL
 
@@ -50,7 +51,7 @@ CENTRAL_STIFFNESS = 3.0  # largest eigenvalue of (lap + 2 grad div) over that of
 
 def safe_norm(v):
     """|v| over the last axis with a finite gradient at v = 0 (double-where)."""
-    s2 = jnp.sum(v * v, axis=-1)
+    s2 = vdot(v, v)
     pos = s2 > 0
     return jnp.where(pos, jnp.sqrt(jnp.where(pos, s2, 1.0)), 0.0)
 
@@ -143,7 +144,8 @@ class Diagnostics(eqx.Module):
 class CaseArrays(eqx.Module):
     """The per-particle arrays of a :class:`~jsph.case.Case` that the step reads, as a pytree.
 
-    positions, velocities, wall_velocity, wall_normal (N, d); kind, body (N,) int;
+    positions, velocities, wall_velocity, wall_normal (N, d); kind, body (N,) int; wall_index
+    (N_wall,) int, the indices of the wall particles (for :func:`jsph.walls.wall_velocity`);
     body_reference (B, d) one particle of each body (fixes the periodic image of its centroid);
     body_volume (B,) and body_inertia (B,) in 2-D, (B, 3, 3) at t = 0 in 3-D: the exact shape
     values (zeros when the case has none)."""
@@ -157,6 +159,7 @@ class CaseArrays(eqx.Module):
     body_reference: jax.Array
     body_volume: jax.Array
     body_inertia: jax.Array
+    wall_index: jax.Array
 
 
 def case_arrays(case: Case) -> CaseArrays:
@@ -177,7 +180,8 @@ def case_arrays(case: Case) -> CaseArrays:
                                                     case.periodic)),
         body_reference=f(ref),
         body_volume=f(zeros if case.body_volume is None else case.body_volume),
-        body_inertia=f(zeros_inertia if case.body_inertia is None else case.body_inertia))
+        body_inertia=f(zeros_inertia if case.body_inertia is None else case.body_inertia),
+        wall_index=jnp.asarray(np.nonzero(np.asarray(case.kind) == WALL)[0].astype(np.int32)))
 
 
 def shift_bodies(positions, body, n_bodies: int, body_shift):
@@ -200,6 +204,7 @@ def program_key(case: Case) -> tuple:
             ("periodic", tuple(bool(p) for p in case.periodic)), ("dp", float(case.dp)),
             ("extent_lo", tuple(np.round(pos.min(axis=0), 12).tolist())),
             ("extent_hi", tuple(np.round(pos.max(axis=0), 12).tolist())),
+            ("n_wall", int(np.sum(np.asarray(case.kind) == WALL))),
             ("body_volume_given", case.body_volume is not None),
             ("body_inertia_given", case.body_inertia is not None),
             ("kind_dtype", str(np.asarray(case.kind).dtype)),
@@ -258,6 +263,10 @@ class StepContext:
     @property
     def wall_u(self):
         return self.arrays.wall_velocity
+
+    @property
+    def wall_rows(self):  # the wall particles' indices (jsph.walls.wall_velocity)
+        return self.arrays.wall_index
 
     @property
     def viscous_form(self):
@@ -395,7 +404,7 @@ def viscous_diagonal(ctx: StepContext, pairs, mu, psi, a, a_inv, pw):
 
 def viscous_acceleration(ctx: StepContext, pairs, mu, psi, a, a_inv, pw, rho, re, v):
     """div(mu grad v) / (rho Re) of eq (21), v's wall rows extrapolated first (no-slip walls)."""
-    v_w = walls.wall_velocity(pairs, v, ctx.kind, ctx.wall_u)
+    v_w = walls.wall_velocity(pairs, v, ctx.kind, ctx.wall_u, ctx.wall_rows)
     return viscous_term(ctx, pairs, v_w, mu, psi, a, a_inv, pw) / (rho * re)[:, None]
 
 
@@ -704,7 +713,7 @@ def step_paper(ctx: StepContext, dt_reduce: Callable | None, carry, params: Para
     rho, mu = st.transport_properties(ctx, pairs, params)
     body_x_plus = wrap_periodic(ctx, state.body_x + state.body_u * dt) if nb else state.body_x
     # --- eq (21): viscous predictor u+ = u + dt/(rho Re) div(mu grad u) + forces
-    u_w = walls.wall_velocity(pairs, u, kind, wall_u)
+    u_w = walls.wall_velocity(pairs, u, kind, wall_u, ctx.wall_rows)
     pw = (operators.rigid_pair_weight(pairs, ctx.is_solid, ctx.body)
           if nb and numerics.rigid_pairs == "exclude" else None)
     a_contact = state.a_contact
@@ -726,7 +735,7 @@ def step_paper(ctx: StepContext, dt_reduce: Callable | None, carry, params: Para
         return viscous_diagonal(ctx, pairs, mu, psi, a, a_inv, pw) / (rho * params.re)[:, None]
 
     u_plus, visc_res = st.predict_velocity(ctx, visc_acc, visc_diag, add_forces, u, dt)
-    u_plus = walls.wall_velocity(pairs, u_plus, kind, wall_u)
+    u_plus = walls.wall_velocity(pairs, u_plus, kind, wall_u, ctx.wall_rows)
     # --- eqs (22)-(23): intermediate number density and density
     div_plus = operators.divergence(pairs, u_plus, psi, a_inv)
     rho_plus = rho * (1.0 - dt * div_plus)
@@ -736,8 +745,8 @@ def step_paper(ctx: StepContext, dt_reduce: Callable | None, carry, params: Para
     overflow = overflow | a_over
     # --- eq (25): corrector
     u_new = jnp.where(active[:, None], u_plus - dt * grad_p / rho_plus[:, None], wall_u)
-    div_new = operators.divergence(pairs, walls.wall_velocity(pairs, u_new, kind, wall_u),
-                                   psi, a_inv)
+    u_w_new = walls.wall_velocity(pairs, u_new, kind, wall_u, ctx.wall_rows)
+    div_new = operators.divergence(pairs, u_w_new, psi, a_inv)
     div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
     # --- eqs (9)-(11): rigidity constraint on the corrected velocity
     if nb:
@@ -811,7 +820,7 @@ def step_midpoint(ctx: StepContext, dt_reduce: Callable | None, carry, params: P
                                      pair_weight=None if ctx.wall_unknowns else active[pairs.j])
     u_mid = u + half * (visc_acc(u) + f_b - grad_p_prev / rho[:, None])
     u_star = jnp.where(active[:, None], u + dt * (visc_acc(u_mid) + f_b), wall_u)
-    u_star = walls.wall_velocity(pairs, u_star, kind, wall_u)
+    u_star = walls.wall_velocity(pairs, u_star, kind, wall_u, ctx.wall_rows)
     # --- eq (24) with the divergence of the end configuration
     div_star = end_divergence(operators.velocity_gradient(pairs, u_star, psi, a_inv), dt)
     p, grad_p, res, cg_its, a_over = st.project(ctx, pairs, r_h, psi, a, a_inv, rho, div_star, dt,
@@ -820,7 +829,7 @@ def step_midpoint(ctx: StepContext, dt_reduce: Callable | None, carry, params: P
     # --- eq (25): corrector
     u_new = jnp.where(active[:, None], u_star - dt * grad_p / rho[:, None], wall_u)
     for _ in range(numerics.projection_passes - 1):  # defect correction of the projection
-        u_w = walls.wall_velocity(pairs, u_new, kind, wall_u)
+        u_w = walls.wall_velocity(pairs, u_new, kind, wall_u, ctx.wall_rows)
         resid = end_divergence(operators.velocity_gradient(pairs, u_w, psi, a_inv), dt)
         q, grad_q, res, _, _ = st.project(ctx, pairs, r_h, psi, a, a_inv, rho, resid, dt,
                                        jnp.zeros_like(p), params, u_new, hydrostatic=False)
@@ -832,7 +841,7 @@ def step_midpoint(ctx: StepContext, dt_reduce: Callable | None, carry, params: P
     # --- eq (20) at r_h, bounded, with the Taylor correction of the shifted velocity
     dr_shift = st.shifting(ctx, pairs, u_max, dt,
                                    cap=numerics.shift_cap if numerics.shift_cap > 0 else None)
-    u_avg = walls.wall_velocity(pairs, 0.5 * (u + u_new), kind, wall_u)
+    u_avg = walls.wall_velocity(pairs, 0.5 * (u + u_new), kind, wall_u, ctx.wall_rows)
     grad_avg = operators.velocity_gradient(pairs, u_avg, psi, a_inv)
     r_new = r + half * (u + u_new) + dr_shift
     u_new = jnp.where(is_fluid[:, None], taylor_shift_velocity(u_new, grad_avg, dr_shift),
@@ -847,7 +856,7 @@ def step_midpoint(ctx: StepContext, dt_reduce: Callable | None, carry, params: P
         bx_new, bu_new, bo_new, theta_new = (
             state.body_x, state.body_u, state.body_omega, state.body_theta)
     r_new = wrap_periodic(ctx, jnp.where(is_wall, r, r_new))
-    u_new = jnp.where(is_wall, walls.wall_velocity(pairs, u_new, kind, wall_u), u_new)
+    u_new = walls.wall_velocity(pairs, u_new, kind, wall_u, ctx.wall_rows)  # only wall rows change
     div_new = operators.divergence(pairs, u_new, psi, a_inv)  # at r_h (diagnostic)
     div_max = jnp.max(jnp.where(is_fluid, jnp.abs(div_new), 0.0))
     bodies = (bx_new, bu_new, theta_new, bo_new)

@@ -138,3 +138,61 @@ def test_compacted_pairs_match_brute_force(setup):
     n_in = int(np.sum(np.asarray(pairs.mask)))
     small = pair_geometry(jnp.asarray(pos), nbrs.idx, displacement, H, capacity=n_in - 1)
     assert bool(small.overflow)
+
+
+def test_row_layout_operators_match_list_layout(setup):
+    """Every operator of eqs 13-17 and 20, the wall average and the PPE weights give the same
+    values in the time step's row layout (contractions over the row axis, ``at_i`` broadcasts,
+    wall rows only) as on jax-md's list (segment sums): the same pairs summed in another order,
+    so equal to 1e-11 relative to the largest value (sums of about 26 terms of mixed sign)."""
+    from jsph import operators, ppe, walls
+    from jsph.pairs import at_i, pair_dot, pair_outer, row_width, support_capacity, vdot
+
+    pos, displacement, _, nbrs = setup
+    r = jnp.asarray(pos)
+    width = row_width(support_capacity(int(nbrs.idx.shape[1]), H, SKIN), N)
+    rows = pair_geometry(r, nbrs.idx, displacement, H, width=width)
+    flat = pair_geometry(r, nbrs.idx, displacement, H)
+    assert not bool(rows.overflow)
+    rng = np.random.default_rng(7)
+    u = jnp.asarray(rng.normal(size=(N, 2)))
+    f = jnp.asarray(rng.normal(size=N))
+    phi = jnp.asarray(rng.uniform(0.5, 2.0, size=N))
+    kind = jnp.asarray(rng.integers(0, 2, size=N))  # fluid 0 / wall 1
+    central = jnp.asarray(rng.random(N) < 0.5)
+    prescribed = jnp.asarray(rng.normal(size=(N, 2)))
+
+    def close(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * max(1.0, np.max(np.abs(b))))
+
+    def both(fn):
+        return fn(rows), fn(flat)
+
+    psi = operators.number_density(flat, N, H)
+    a = operators.correction_tensor(flat, psi)
+    a_inv = operators.invert_correction(a)
+    close(*both(lambda p: operators.number_density(p, N, H)))
+    close(*both(lambda p: operators.correction_tensor(p, psi)))
+    close(*both(lambda p: operators.gradient(p, f, psi, a_inv)))
+    close(*both(lambda p: operators.velocity_gradient(p, u, psi, a_inv)))
+    close(*both(lambda p: operators.vector_laplacian(p, u, phi, psi, a)))
+    close(*both(lambda p: operators.vector_laplacian_central(p, u, phi, psi, a_inv)))
+    close(*both(lambda p: operators.vector_laplacian_hybrid(p, u, phi, psi, a, a_inv, central)))
+    close(*both(lambda p: operators.vector_laplacian_central_diagonal(p, phi, psi, a_inv)))
+    close(*both(lambda p: operators.scalar_laplacian(p, f, phi, psi, a)))
+    close(*both(lambda p: operators.shifting_displacement(p, N, 1.0, 0.01, 0.05,
+                                                            jnp.ones(N, bool), cap=0.05)))
+    close(*both(lambda p: walls.wall_velocity(p, u, kind, prescribed)))
+    wall_index = jnp.asarray(np.nonzero(np.asarray(kind) == 1)[0])
+    close(walls.wall_velocity(rows, u, kind, prescribed, wall_index),
+          walls.wall_velocity(flat, u, kind, prescribed))
+    w_rows = ppe.ppe_weights(rows, psi, phi, kind == 0, wall_unknowns=True)
+    w_flat = ppe.ppe_weights(flat, psi, phi, kind == 0, wall_unknowns=True)
+    close(pair_sum(rows, w_rows, N), pair_sum(flat, w_flat, N))
+    close(pair_dot(rows, rows.w, u[rows.j], N), pair_dot(flat, flat.w, u[flat.j], N))
+    close(pair_outer(rows, rows.x_ij, u[rows.j], rows.w, N),
+          pair_outer(flat, flat.x_ij, u[flat.j], flat.w, N))
+    np.testing.assert_array_equal(np.asarray(at_i(rows, f)), np.asarray(f)[np.asarray(rows.i)])
+    np.testing.assert_allclose(np.asarray(vdot(u, prescribed)),
+                               np.sum(np.asarray(u) * np.asarray(prescribed), axis=1), rtol=1e-15)
