@@ -17,6 +17,8 @@ Prints one JSON line (the jsph it imported, the case, the particle count, second
 
 import argparse
 import json
+import os
+import sys
 import time
 
 import jax
@@ -31,19 +33,6 @@ from jsph.config import Numerics  # noqa: E402
 from jsph.step import make_rollout, make_stepper  # noqa: E402
 
 
-def channel_case(target: int, res: int = 40):
-    """The developed Poiseuille channel of bench_core.py at about ``target`` particles."""
-    from jsph.cases.box import build_box
-
-    nx = max(int(round(target / (res + 8))), 8)
-    return build_box(
-        "poiseuille", nx / res, 1.0, 1.0 / res, 1.0,
-        sides={"left": "periodic", "right": "periodic", "bottom": "wall", "top": "wall"},
-        body_force=(8.0, 0.0), t_end=1.0,
-        initial_velocity=lambda q: np.stack([4.0 * q[:, 1] * (1.0 - q[:, 1]),
-                                             np.zeros(len(q))], axis=-1))
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", choices=("sdd", "channel", "duct"), default="sdd")
@@ -52,7 +41,12 @@ def main():
     if args.case == "sdd":
         case = sdd.build(resolution=6.0)
     elif args.case == "channel":
-        case = channel_case(args.size)
+        # bench_million's channel (the bench_core one) with no perturbation; imported after jsph
+        # so that its sys.path entry for this repository cannot replace the jsph on PYTHONPATH
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from bench_million import channel_case
+
+        case = channel_case(args.size, 40)
     else:
         from jsph.cases.three_d import duct
 

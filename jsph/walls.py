@@ -21,10 +21,14 @@ def flow_average(pairs: Pairs, u, kind, prescribed):
     (``prescribed`` where none is in reach). (N, d); only the wall rows are meaningful."""
     n = kind.shape[0]
     from_flow = (kind[pairs.j] != WALL).astype(u.dtype) * pairs.w
-    num = pair_dot(pairs, from_flow, u[pairs.j], n)
-    den = pair_sum(pairs, from_flow, n)
+    return _shepard(pair_dot(pairs, from_flow, u[pairs.j], n), pair_sum(pairs, from_flow, n),
+                    prescribed)
+
+
+def _shepard(num, den, fallback):
+    """num / den per row, ``fallback`` where den = 0 (no flow particle in reach)."""
     u_tilde = num / jnp.where(den > 0, den, 1.0)[:, None]
-    return jnp.where((den > 0)[:, None], u_tilde, prescribed)
+    return jnp.where((den > 0)[:, None], u_tilde, fallback)
 
 
 def flow_average_rows(pairs: Pairs, u, kind, prescribed, rows):
@@ -37,9 +41,7 @@ def flow_average_rows(pairs: Pairs, u, kind, prescribed, rows):
     from_flow = (kind[j] != WALL).astype(u.dtype) * pairs.w.reshape(n, w)[rows]
     ones = jnp.ones((w,), u.dtype)
     num = jnp.einsum("rwk,w->rk", from_flow[:, :, None] * u[j], ones)
-    den = from_flow @ ones
-    u_tilde = num / jnp.where(den > 0, den, 1.0)[:, None]
-    return jnp.where((den > 0)[:, None], u_tilde, prescribed[rows])
+    return _shepard(num, from_flow @ ones, prescribed[rows])
 
 
 def wall_velocity(pairs: Pairs, u, kind, prescribed, rows=None):
