@@ -9,7 +9,7 @@ within 10 % of its speed:
 
 ``--case channel --size 20000`` times the periodic Poiseuille channel of bench_core.py (40
 particles across, started from the steady profile) at about that many particles instead;
-``--case duct`` the 3-D duct Poiseuille flow at 14 across (``jsph.cases.three_d.duct``, 6776
+``--case sdd --resolution 18`` SDD at d/dp 18 (66878 particles); ``--case duct`` the 3-D duct Poiseuille flow at 14 across (``jsph.cases.three_d.duct``, 6776
 particles, walls on four faces).
 
 Prints one JSON line (the jsph it imported, the case, the particle count, seconds per step).
@@ -37,9 +37,10 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", choices=("sdd", "channel", "duct"), default="sdd")
     ap.add_argument("--size", type=int, default=20000, help="channel: target particle count")
+    ap.add_argument("--resolution", type=float, default=6.0, help="sdd: d/dp")
     args = ap.parse_args()
     if args.case == "sdd":
-        case = sdd.build(resolution=6.0)
+        case = sdd.build(resolution=args.resolution)
     elif args.case == "channel":
         # bench_million's channel (the bench_core one) with no perturbation; imported after jsph
         # so that its sys.path entry for this repository cannot replace the jsph on PYTHONPATH
@@ -64,6 +65,7 @@ def main():
         jax.block_until_ready(s.r)
         times.append(time.perf_counter() - t0)
     print(json.dumps({"jsph": jsph.__file__, "case": args.case, "n_particles": case.n,
+                      "allocator_tuned": bool(getattr(jsph, "ALLOCATOR_TUNED", False)),
                       "min_s_per_step": min(times) / 10, "all_s_per_step": [t / 10 for t in times],
                       "overflow": bool(np.any(d.overflow))}))
 
