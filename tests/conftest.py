@@ -14,14 +14,11 @@ os.environ.setdefault("JAX_COMPILATION_CACHE_DIR",
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 
-# the expensive LLVM passes and the backend's optimisation level cost compile time, which
-# dominates these small cases (measured on a 1.2k-particle gradient test: 58 s instead of 75 s of
-# compilation with the expensive passes off, run time not longer; the backend at level 0 on top:
-# test_gradient_wrt_repulsion 54 s against 68 s, tests/test_core_schemes.py with
-# tests/test_rigid.py 203 s against 236 s, cold cache, 2-core CPU, 2026-12-21)
-for _flag in ("--xla_llvm_disable_expensive_passes=true", "--xla_backend_optimization_level=0"):
-    if _flag.split("=")[0] not in os.environ.get("XLA_FLAGS", ""):
-        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + _flag).strip()
+# the expensive LLVM passes cost compile time, which dominates these small cases (measured on a
+# 1.2k-particle gradient test: 58 s instead of 75 s of compilation, run time not longer)
+if "--xla_llvm_disable_expensive_passes" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
+                               + " --xla_llvm_disable_expensive_passes=true").strip()
 
 import jax  # noqa: E402
 

@@ -211,8 +211,11 @@ def test_float32_solve_at_an_unreachable_tolerance_stays_finite(channel):
 
     def true_residual(p, b):
         p = np.asarray(p, np.float64)
-        ap = np.where(free, np.sum(w * (p[:, None] - p[nbr]), axis=1), p)
-        return np.linalg.norm(np.asarray(b, np.float64) - ap) / np.linalg.norm(b)
+        # a broken-down iterate may hold infinities (measured once: -inf and NaN under XLA's
+        # backend at optimisation level 0): the residual is then NaN, not a warning
+        with np.errstate(invalid="ignore", over="ignore"):
+            ap = np.where(free, np.sum(w * (p[:, None] - p[nbr]), axis=1), p)
+            return np.linalg.norm(np.asarray(b, np.float64) - ap) / np.linalg.norm(b)
 
     rng = np.random.default_rng(1)
     b = rng.standard_normal(channel.case.n)
