@@ -9,8 +9,8 @@ within 10 % of its speed:
 
 ``--case channel --size 20000`` times the periodic Poiseuille channel of bench_core.py (40
 particles across, started from the steady profile) at about that many particles instead;
-``--case sdd --resolution 18`` SDD at d/dp 18 (66878 particles); ``--case duct`` the 3-D duct Poiseuille flow at 14 across (``jsph.cases.three_d.duct``, 6776
-particles, walls on four faces).
+``--case sdd --resolution 18`` SDD at d/dp 18 (66878 particles); ``--case duct`` the 3-D duct
+Poiseuille flow at 14 across (``jsph.cases.three_d.duct``, 6776 particles, walls on four faces).
 
 Prints one JSON line (the jsph it imported, the case, the particle count, seconds per step).
 """
