@@ -4,13 +4,10 @@ XLA:CPU takes the buffers of a compiled program from ``malloc``. glibc serves ev
 above its mmap threshold (at most 32 MiB by default) with a fresh ``mmap`` and returns it with
 ``munmap`` on free, so each call of a program whose temporaries exceed 32 MiB faults in and
 zeroes those pages again. :func:`keep_large_buffers` raises the mmap and trim thresholds, so
-freed buffers stay in the heap and the next call reuses them. Measured on this project's 2-core
-CPU (``benchmarks/bench_allocator.py``, float64, minima of 3 alternating processes): a
-(80000, 71) gather with its 45 MB intermediate, one call of a jitted function, 6.0 ms against
-31.1 ms; but a whole time step, whose rollout allocates its temporaries once per call of many
-steps, within the machine's noise (channel 20k 0.310 against 0.361 s, 80k 1.296 against 1.242 s,
-SDD d/dp 6 0.205 against 0.172 s), and at 20k the lone gather was slower (2.25 against 1.38 ms).
-So it is opt-in: ``JSPH_KEEP_BUFFERS=1`` before ``import jsph``, or a call of this function. The
+freed buffers stay in the heap and the next call reuses them. It made one call of a jitted
+function with a 45 MB intermediate 5.2x faster on this project's 2-core CPU, but whole rollouts of
+steps (which allocate their temporaries once per call) showed no difference beyond the machine's
+noise (``benchmarks/README.md``, ``bench_allocator.py``). So it is opt-in: ``JSPH_KEEP_BUFFERS=1`` before ``import jsph``, or a call of this function. The
 cost: the process keeps its peak heap instead of returning freed buffers to the system.
 """
 
