@@ -7,8 +7,9 @@ zeroes those pages again. :func:`keep_large_buffers` raises the mmap and trim th
 freed buffers stay in the heap and the next call reuses them. It made one call of a jitted
 function with a 45 MB intermediate 5.2x faster on this project's 2-core CPU, but whole rollouts of
 steps (which allocate their temporaries once per call) showed no difference beyond the machine's
-noise (``benchmarks/README.md``, ``bench_allocator.py``). So it is opt-in: ``JSPH_KEEP_BUFFERS=1`` before ``import jsph``, or a call of this function. The
-cost: the process keeps its peak heap instead of returning freed buffers to the system.
+noise (``benchmarks/README.md``, ``bench_allocator.py``). So it is opt-in: ``JSPH_KEEP_BUFFERS=1``
+before ``import jsph``, or a call of this function. The cost: the process keeps its peak heap
+instead of returning freed buffers to the system.
 """
 
 from __future__ import annotations
