@@ -4,7 +4,8 @@ Compiled programs are shared between the tests, the pytest-xdist workers and the
 CLI and notebook tests start, through JAX's persistent compilation cache in `.jax_cache_tests/`
 (keyed by the program text, the jax version and the backend, so a stale entry is never reused for
 a different program). Set JAX_COMPILATION_CACHE_DIR to put it elsewhere. XLA's expensive LLVM
-passes are off in the tests: they buy run-time speed, and the tests check results, not speed."""
+passes and its constant folding are off in the tests: they buy run-time speed, and the tests
+check results, not speed."""
 
 import os
 import pathlib
@@ -19,6 +20,15 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 if "--xla_llvm_disable_expensive_passes" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
                                + " --xla_llvm_disable_expensive_passes=true").strip()
+# Many tests close over a case's arrays and neighbour list, which XLA then embeds as constants
+# and folds at compile time (arrays of thousands of rows; "Constant folding an instruction is
+# taking > 1s"). Without the folding the whole suite, run cold on the 2-core CPU, took 13 min
+# 52 s against 21 min 56 s with it (pytest, 227 and 226 tests, 2026-12-21); the V-gradient test
+# compiled its two programs in 39 s and 18 s against 57 s and 26 s. The subprocesses (CLI,
+# notebooks) inherit the flags.
+if "constant_folding" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (os.environ["XLA_FLAGS"]
+                               + " --xla_disable_hlo_passes=constant_folding").strip()
 
 import jax  # noqa: E402
 
