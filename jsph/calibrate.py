@@ -104,13 +104,15 @@ def check_flags(flags, numerics: Numerics, where: str) -> bool:
 
 def checked_neighbors(stepper: Stepper, f: Callable, params: Params, nbrs,
                       max_reallocations: int = 4):
-    """Run ``f(params, nbrs)`` of :func:`trajectory_fn` forward once (jit) and return a neighbour
-    list that does not overflow over it, reallocated with more capacity as often as needed (at
-    most ``max_reallocations`` times). Raises :class:`SimulationError` when the trajectory
-    diverged, a solve did not converge, or the list still overflows."""
-    run = jax.jit(lambda p, nb: trajectory_flags(f(p, nb)[1]))
+    """Run ``f(params, nbrs, stepper.arrays)`` of :func:`trajectory_fn` forward once (jit, the
+    arrays as arguments) and return a neighbour list that does not overflow over it, reallocated
+    with more capacity as often as needed (at most ``max_reallocations`` times). Raises
+    :class:`SimulationError` when the trajectory diverged, a solve did not converge, or the list
+    still overflows."""
+    run = jax.jit(lambda p, nb, arrays: trajectory_flags(f(p, nb, arrays)[1]))
     for _ in range(max_reallocations + 1):
-        if not check_flags(run(params, nbrs), stepper.numerics, "in the trajectory"):
+        if not check_flags(run(params, nbrs, stepper.arrays), stepper.numerics,
+                           "in the trajectory"):
             return nbrs
         log.warning("neighbour list overflow in the trajectory (capacity %d): reallocating",
                     int(nbrs.idx.shape[1]))
@@ -141,11 +143,15 @@ def fit_positive(
     rtol: float = 1e-4,
     callback: Callable | None = None,
     linesearch: str = "backtracking",
+    args: tuple = (),
 ):
-    """Minimise ``loss(values)`` jointly over positive parameters, optimising their logs with optax.
+    """Minimise ``loss(values, *args)`` jointly over positive parameters, optimising their logs
+    with optax.
 
     ``init``: {name: initial value}; ``loss`` takes {name: value} (traced scalars) and returns a
-    scalar. method 'lbfgs' (default): ``optax.lbfgs`` with a line search (each iteration may
+    scalar; ``args``: arrays it reads, passed to the compiled optimiser step as arguments rather
+    than closed over as constants (a case's :class:`~jsph.step.CaseArrays` and neighbour list,
+    see :func:`trajectory_fn`; XLA folds embedded arrays at compile time). method 'lbfgs' (default): ``optax.lbfgs`` with a line search (each iteration may
     call the loss a few times): ``linesearch`` 'backtracking' (default; Armijo backtracking,
     ``optax.scale_by_backtracking_linesearch``) or 'zoom' (optax's default strong-Wolfe zoom,
     whose program holds more copies of the loss: the notebook's twin fit took 99 s with it
@@ -156,8 +162,8 @@ def fit_positive(
     """
     names, theta = _log_start(init, "fit_positive")
 
-    def obj(th):
-        return loss({k: jnp.exp(th[i]) for i, k in enumerate(names)})
+    def obj(th, extra):
+        return loss({k: jnp.exp(th[i]) for i, k in enumerate(names)}, *extra)
 
     if method == "lbfgs":
         if linesearch == "backtracking":
@@ -167,11 +173,8 @@ def fit_positive(
             opt = optax.lbfgs()
         else:
             raise ValueError(f"linesearch must be 'backtracking' or 'zoom', got {linesearch!r}")
-        vg = optax.value_and_grad_from_state(obj)
     elif method == "adam":
         opt = optax.adam(optax.cosine_decay_schedule(learning_rate, steps, alpha=0.01))
-        vg0 = jax.value_and_grad(obj)
-        vg = lambda th, state: vg0(th)  # noqa: E731
     else:
         raise ValueError(f"method must be 'lbfgs' or 'adam', got {method!r}")
     # optax starts some counters as weakly typed scalars that come back strongly typed from the
@@ -180,17 +183,21 @@ def fit_positive(
                                    opt.init(theta))
 
     @jax.jit
-    def opt_step(theta, state):
-        val, g = vg(theta, state=state)
+    def opt_step(theta, state, extra):
+        def value_fn(th):
+            return obj(th, extra)
+
         if method == "lbfgs":
-            upd, state = opt.update(g, state, theta, value=val, grad=g, value_fn=obj)
+            val, g = optax.value_and_grad_from_state(value_fn)(theta, state=state)
+            upd, state = opt.update(g, state, theta, value=val, grad=g, value_fn=value_fn)
         else:
+            val, g = jax.value_and_grad(value_fn)(theta)
             upd, state = opt.update(g, state, theta)
         return optax.apply_updates(theta, upd), state, val, g
 
     hist = []
     for k in range(steps):
-        new, state, val, g = opt_step(theta, state)
+        new, state, val, g = opt_step(theta, state, tuple(args))
         g_np, vals = np.asarray(g), np.exp(np.asarray(theta))
         if not np.isfinite(float(val)) or not np.all(np.isfinite(g_np)):
             raise FloatingPointError(f"non-finite loss or gradient at step {k}: {val}, {g_np}")
@@ -206,11 +213,11 @@ def fit_positive(
 
 
 def fit_scalar(loss: Callable, init: float, callback: Callable | None = None, **options):
-    """Minimise ``loss(value)`` over one positive scalar: :func:`fit_positive` with one parameter
-    (``options``: its steps, method, learning_rate, rtol, linesearch).
+    """Minimise ``loss(value, *args)`` over one positive scalar: :func:`fit_positive` with one
+    parameter (``options``: its steps, method, learning_rate, rtol, linesearch, args).
     Returns (value, history: list of dicts with step, value, loss, grad_log)."""
-    values, hist = _one_parameter(fit_positive, lambda p: loss(p["value"]), init, callback,
-                                  **options)
+    values, hist = _one_parameter(fit_positive, lambda p, *a: loss(p["value"], *a), init,
+                                  callback, **options)
     return values["value"], hist
 
 
@@ -416,8 +423,8 @@ def calibrate_repulsion(
         if check_flags(flags_of(c0, state, nbrs, params), num, f"at c_r = {c0:.4g}"):
             nbrs = grown_neighbor_list(stepper, nbrs, state)
 
-        def loss(c):
-            return ((f(c, state, nbrs, params)[0] - target_gap) / target_gap) ** 2
+        def loss(c, s, nb, p):  # the run's arrays as arguments of the optimiser step
+            return ((f(c, s, nb, p)[0] - target_gap) / target_gap) ** 2
 
         def cb(h):
             # every optimiser step is checked at its value; the list cannot be reallocated inside
@@ -430,7 +437,8 @@ def calibrate_repulsion(
             if callback is not None:
                 callback(hist[-1])
 
-        c, _ = fit_scalar(loss, c0, steps=steps, method=method, callback=cb)
+        c, _ = fit_scalar(loss, c0, steps=steps, method=method, callback=cb,
+                          args=(state, nbrs, params))
         return c, hist
 
     # state, nbrs and params are arguments, not closure constants: XLA would otherwise embed the

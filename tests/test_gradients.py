@@ -266,6 +266,22 @@ def test_joint_optax_fit_recovers_two_coupled_parameters():
         fit_positive(loss, {"V": 1.0, "D": -1.0})
 
 
+@pytest.mark.parametrize("method", ["lbfgs", "adam"])
+def test_fit_positive_passes_args_to_the_loss(method):
+    """``args`` reach the loss as arguments of the compiled optimiser step: the minimum at the
+    value passed in (here 2.5) is found by both methods, and a second target through the same
+    step is found too (an argument, not a constant baked into the program). L-BFGS to 1e-6;
+    Adam (learning rate 0.3 on log V, cosine-decayed over 200 steps) to 1e-3 relative."""
+    def loss(p, target):
+        return jnp.log(p["V"] / target) ** 2
+
+    tol = 1e-6 if method == "lbfgs" else 1e-3
+    for target in (2.5, 0.4):
+        values, _ = fit_positive(loss, {"V": 1.0}, steps=200, rtol=1e-10, method=method,
+                                 learning_rate=0.3, args=(jnp.asarray(target),))
+        assert abs(values["V"] - target) < tol * target, (method, target, values)
+
+
 def test_joint_gauss_newton_recovers_two_parameters_and_their_standard_errors():
     """fit_gauss_newton on y = a exp(-b t) + noise (a = 2, b = 0.5, 200 points, sigma 0.01) from
     (1, 1): converges (last log step below 1e-10) within 12 iterations, to the least-squares
