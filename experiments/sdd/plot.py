@@ -78,6 +78,59 @@ def midpoint_section():
     return rows, lines
 
 
+def code_of(info):
+    """The commit a run was made at (``commit`` in its JSON), or, for runs from before the field
+    existed, 'before <commit that committed the result>'."""
+    if info.get("commit"):
+        return info["commit"]
+    return EARLIER.get(info["tag"], "earlier")
+
+
+# runs of the paper's scheme whose JSON predates the commit field: the commit that added them
+EARLIER = {"res6_whm_V100": "before 40e6170", "res8_whm_V100": "before f91e9ae",
+           "res11_whm_V100": "2a179ab"}
+
+
+def paper_scheme_fits(rows):
+    """(the three finest runs of the paper's scheme made with one code version, {key: Richardson
+    fit or None} for y30 and uy30), or ([], {}) when there are not three such runs (runs of
+    different versions differ in more than the resolution)."""
+    by_code = {}
+    for r in rows:
+        if "uy30" in r:
+            by_code.setdefault(code_of(r), []).append(r)
+    same = max(by_code.values(), key=len, default=[])
+    if len(same) < 3:
+        return [], {}
+    same = sorted(same, key=lambda r: r["resolution"])[-3:]
+    hs = [1.0 / r["resolution"] for r in same]
+    return same, {k: summary.richardson(hs, [r[k] for r in same]) for k in ("uy30", "y30")}
+
+
+def paper_scheme_convergence(rows, y_p, u_p):
+    """RESULTS lines: observed order and Richardson extrapolation of y(30) and u_y(30) from
+    :func:`paper_scheme_fits`."""
+    same, fits = paper_scheme_fits(rows)
+    if not same:
+        return ["", "Observed order: no three resolutions of the paper's scheme made with one code "
+                "version yet (" + ", ".join(f"d/dp {r['resolution']:g} at {code_of(r)}"
+                                             for r in rows if "uy30" in r) + ")."]
+    out = [""]
+    res = "/".join(f"{r['resolution']:g}" for r in same)
+    for key, ref, what in (("uy30", u_p, "u_y(30)"), ("y30", y_p, "y(30)")):
+        fit = fits[key]
+        at = ", ".join(f"{r[key]:.4f}" for r in same)
+        if fit is None:
+            out.append(f"{what} at d/dp {res} ({at}, code {code_of(same[0])}): not monotone, so "
+                       "no observed order or extrapolation.")
+        else:
+            out.append(f"{what} at d/dp {res} ({at}, code {code_of(same[0])}): observed order "
+                       f"{fit['order']:.2f}, Richardson-extrapolated {fit['extrapolated']:.4f} "
+                       f"(paper Table 1 at d/dp 18: {ref}; "
+                       f"{100 * (fit['extrapolated'] - ref) / abs(ref):+.2f} %).")
+    return out
+
+
 def bottom_arrival(d):
     """(index, t) of the first step after t = 1 with u_y >= 0 (the disc stopped by the bottom) in
     a run's CSV rows, or None."""
@@ -228,15 +281,17 @@ def main():
     lines += ["## Resolution study, the paper's scheme (WHM, V = 100)", "",
               "`jsph.config.paper_numerics()` (first-order step, zero-gradient walls; the defaults "
               "when these runs were made; `run.py ... --scheme paper`).", "",
-              "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | u_y(30) | paper u_y |"
-              " u_y error |", "|---|---|---|---|---|---|---|---|---|"]
+              "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop | "
+              "u_y(30) | paper u_y | u_y error | code |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     drop = 16.0 - 0.5
     for r in rows:
         if "uy30" not in r:
             continue
         lines.append(f"| {r['resolution']:g} | {r['n_particles']} | {r['steps']} | "
-                     f"{r['wall_seconds']:.0f} | {r['y30']:.4f} | {y_p} | {r['uy30']:.4f} | {u_p} | "
-                     f"{100 * (r['uy30'] - u_p) / abs(u_p):+.1f} % |")
+                     f"{r['wall_seconds']:.0f} | {r['y30']:.4f} | {y_p} | "
+                     f"{100 * (r['y30'] - y_p) / drop:+.2f} % | {r['uy30']:.4f} | {u_p} | "
+                     f"{100 * (r['uy30'] - u_p) / abs(u_p):+.2f} % | {code_of(r)} |")
+    lines += paper_scheme_convergence(rows, y_p, u_p)
     old_rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(COMP, "res*_whm_V100.json")))]
     if old_rows:
         lines += ["", "Same runs with the session-1 viscous operator (eq 15 per component on every "
@@ -273,7 +328,14 @@ def main():
                   "(Jacobi CG, 12 min of it paused for the peer benchmark; "
                   "results/res18_whm_V100_implicit_jacobi_e78574f.*), 2.8x; the two "
                   "trajectories agree to 1.0e-3 in y and 3.3e-4 in u_y at every step (both "
-                  "solves stop at cg_tol = 1e-6) and take the same 508 steps.", "",
+                  "solves stop at cg_tol = 1e-6) and take the same 508 steps. Rerun on "
+                  "2026-12-21 at 3eabda7 (the pair sums as row-axis contractions, the wall "
+                  "average on the wall rows; the 2 cores otherwise idle): **1550 s**, 508 steps, "
+                  "against 3030 s (1.95x; the b26d4f4 run is kept as "
+                  "results/res18_whm_V100_implicit_b26d4f4.*); the two trajectories agree to "
+                  "1.0e-3 in y and 2.8e-4 in u_y at every step, y(30) 7.0127 against 7.0135 and "
+                  "u_y(30) -0.35280 against -0.35281. Issue 15's target for the faster scheme at "
+                  "d/dp 18 is 15 min (900 s): not met.", "",
                   "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop "
                   "| u_y(30) | paper u_y | u_y error | explicit u_y(30), same d/dp |",
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -282,8 +344,11 @@ def main():
             if "uy30" not in r:
                 continue
             e = expl.get(r["resolution"])
+            earlier, _ = load(f"{r['tag']}_b26d4f4")
+            wall = f"{r['wall_seconds']:.0f}" + (
+                f" ({earlier['wall_seconds']:.0f} at b26d4f4)" if earlier else "")
             lines.append(f"| {r['resolution']:g} | {r['n_particles']} | {r['steps']} | "
-                         f"{r['wall_seconds']:.0f} | {r['y30']:.4f} | {y_p} | "
+                         f"{wall} | {r['y30']:.4f} | {y_p} | "
                          f"{100 * (r['y30'] - y_p) / drop:+.1f} % | {r['uy30']:.4f} | {u_p} | "
                          f"{100 * (r['uy30'] - u_p) / abs(u_p):+.1f} % | "
                          + (f"{e['uy30']:.4f} |" if e else "not run |"))
@@ -464,6 +529,27 @@ def main():
             f"largest settling speed to t=30, {label}", mid["max_speed"],
             reference_data.GLOWINSKI2001_SDD_PLATEAU_SPEED,
             reference_data.GLOWINSKI2001_SOURCE + ": plateau speed 5.57 cm/s", **common))
+    same, fits = paper_scheme_fits(rows)
+    if same:
+        fine = dict(resolution={"d_over_dp": same[-1]["resolution"]},
+                    n_particles=same[-1]["n_particles"],
+                    resolutions_d_over_dp=[r["resolution"] for r in same],
+                    n_particles_each=[r["n_particles"] for r in same], code=code_of(same[-1]))
+        res = "/".join(f"{r['resolution']:g}" for r in same)
+        for key, ref, what in (("uy30", u_p, "u_y(t=30)"), ("y30", y_p, "y(t=30)")):
+            fit = fits[key]
+            metrics.append(summary.criterion(
+                f"{what} converges monotonically, paper scheme, d/dp {res}",
+                "successive differences of one sign (needed for an observed order and a "
+                "Richardson extrapolation)", float(fit is not None), fit is not None,
+                values=[r[key] for r in same], **fine))
+            if fit is None:
+                continue
+            metrics.append(summary.own_value(f"{what} observed order, paper scheme",
+                                             fit["order"], "self-convergence", **fine))
+            metrics.append(summary.relative_error(
+                f"{what} Richardson-extrapolated, paper scheme", fit["extrapolated"], ref, src,
+                observed_order=fit["order"], **fine))
     if len(mid_rows) == 3:
         hs = [1.0 / r["resolution"] for r in mid_rows]
         fine = dict(resolution={"d_over_dp": mid_rows[-1]["resolution"]},

@@ -25,7 +25,7 @@ jax.config.update("jax_enable_x64", True)
 
 import numpy as np  # noqa: E402
 
-from jsph import io  # noqa: E402
+from jsph import io, provenance  # noqa: E402
 from jsph.cases import sdd  # noqa: E402
 from jsph.config import SCHEMES, scheme_numerics, scheme_tag  # noqa: E402
 from jsph.runner import SimulationError, run_case  # noqa: E402
@@ -55,6 +55,7 @@ def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, re
     out = os.path.join(RUNS, tag)
     wall_file = os.path.join(out, "wall_seconds.txt")
     before = float(open(wall_file).read()) if resume and os.path.exists(wall_file) else 0.0
+    commit = provenance.git_info(os.path.dirname(os.path.dirname(HERE))).get("commit")
     t0 = time.perf_counter()
     stopped = None
     try:
@@ -86,7 +87,7 @@ def one_run(tag, resolution, v, interp="whm", viscous_dt="fluid", t_end=30.0, re
             "scheme": scheme, "wall_repulsion": wall_repulsion, "n_particles": case.n, "steps": int(len(t)),
             "wall_seconds": wall, "mean_dt": float(np.mean(dt)), "max_cg_residual": float(res.max()),
             "t_end": float(t[-1]), "stopped": stopped, "precision": "float64",
-            "device": "cpu (2 cores)", **at}
+            "device": "cpu (2 cores)", "commit": commit and commit[:7], **at}
     with open(os.path.join(RES, f"{tag}.json"), "w") as fh:
         json.dump(info, fh, indent=2)
     print(json.dumps(info), flush=True)
