@@ -23,9 +23,9 @@ if "--xla_llvm_disable_expensive_passes" not in os.environ.get("XLA_FLAGS", ""):
 # Many tests close over a case's arrays and neighbour list, which XLA then embeds as constants
 # and folds at compile time (arrays of thousands of rows; "Constant folding an instruction is
 # taking > 1s"). Without the folding the whole suite, run cold on the 2-core CPU, took 13 min
-# 52 s against 21 min 56 s with it (pytest, 227 and 226 tests, 2026-12-21); the V-gradient test
-# compiled its two programs in 39 s and 18 s against 57 s and 26 s. The subprocesses (CLI,
-# notebooks) inherit the flags.
+# 52 s against 21 min 56 s with it (pytest, 227 and 226 tests, 2026-12-21, hours apart on a
+# machine whose speed varies); back to back, the V-gradient test compiled its two programs in
+# 39 s and 18 s against 57 s and 26 s. The subprocesses (CLI, notebooks) inherit the flags.
 if "constant_folding" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = (os.environ["XLA_FLAGS"]
                                + " --xla_disable_hlo_passes=constant_folding").strip()

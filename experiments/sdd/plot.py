@@ -11,13 +11,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
 from run import TABLE1  # noqa: E402
 
 from jsph import reference_data, summary  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
+EARLIER_DIR = os.path.join(RES, "earlier")  # paper-scheme runs of earlier code, since rerun
 COMP = os.path.join(RES, "component")  # session-1 runs: per-component viscous form (see below)
 PAPER_PROD = "d/dp = 18, 62230 particles"
 
@@ -91,6 +91,11 @@ EARLIER = {"res6_whm_V100": "before 40e6170", "res8_whm_V100": "before f91e9ae",
            "res11_whm_V100": "2a179ab"}
 
 
+# commits whose solver is the same for run_case: from c4463c3 to e7e7ad2 jsph/ changed only in
+# calibrate.py (the fit functions), which a run does not use (git diff --stat c4463c3 e7e7ad2)
+SAME_SOLVER = {"e7e7ad2": "c4463c3"}
+
+
 def paper_scheme_fits(rows):
     """(the three finest runs of the paper's scheme made with one code version, {key: Richardson
     fit or None} for y30 and uy30), or ([], {}) when there are not three such runs (runs of
@@ -98,7 +103,8 @@ def paper_scheme_fits(rows):
     by_code = {}
     for r in rows:
         if "uy30" in r:
-            by_code.setdefault(code_of(r), []).append(r)
+            code = code_of(r)
+            by_code.setdefault(SAME_SOLVER.get(code, code), []).append(r)
     same = max(by_code.values(), key=len, default=[])
     if len(same) < 3:
         return [], {}
@@ -117,17 +123,82 @@ def paper_scheme_convergence(rows, y_p, u_p):
                                              for r in rows if "uy30" in r) + ")."]
     out = [""]
     res = "/".join(f"{r['resolution']:g}" for r in same)
+    codes = "code " + "/".join(code_of(r) for r in same) + " (one solver: SAME_SOLVER in plot.py)"
     for key, ref, what in (("uy30", u_p, "u_y(30)"), ("y30", y_p, "y(30)")):
         fit = fits[key]
         at = ", ".join(f"{r[key]:.4f}" for r in same)
         if fit is None:
-            out.append(f"{what} at d/dp {res} ({at}, code {code_of(same[0])}): not monotone, so "
+            out.append(f"{what} at d/dp {res} ({at}, {codes}): not monotone, so "
                        "no observed order or extrapolation.")
         else:
-            out.append(f"{what} at d/dp {res} ({at}, code {code_of(same[0])}): observed order "
+            out.append(f"{what} at d/dp {res} ({at}, {codes}): observed order "
                        f"{fit['order']:.2f}, Richardson-extrapolated {fit['extrapolated']:.4f} "
                        f"(paper Table 1 at d/dp 18: {ref}; "
                        f"{100 * (fit['extrapolated'] - ref) / abs(ref):+.2f} %).")
+    return out
+
+
+def convergence_metrics(three, fits, scheme, src, **extra):
+    """summary.json metrics of a three-resolution study (``three`` rows, coarse to fine, and
+    their Richardson ``fits`` by key): per quantity a monotone-convergence criterion and, where
+    it holds, the observed order (self-convergence) and the extrapolated value against Table 1."""
+    y_p, u_p = TABLE1[("whm", 100)]
+    fine = dict(resolution={"d_over_dp": three[-1]["resolution"]},
+                n_particles=three[-1]["n_particles"],
+                resolutions_d_over_dp=[r["resolution"] for r in three],
+                n_particles_each=[r["n_particles"] for r in three], **extra)
+    res = "/".join(f"{r['resolution']:g}" for r in three)
+    out = []
+    for key, ref, what in (("uy30", u_p, "u_y(t=30)"), ("y30", y_p, "y(t=30)")):
+        fit = fits[key]
+        out.append(summary.criterion(
+            f"{what} converges monotonically, {scheme}, d/dp {res}",
+            "successive differences of one sign (needed for an observed order and a "
+            "Richardson extrapolation)", float(fit is not None), fit is not None,
+            values=[r[key] for r in three], **fine))
+        if fit is None:
+            continue
+        out.append(summary.own_value(f"{what} observed order, {scheme}", fit["order"],
+                                     "self-convergence", **fine))
+        out.append(summary.relative_error(f"{what} Richardson-extrapolated, {scheme}",
+                                          fit["extrapolated"], ref, src,
+                                          observed_order=fit["order"], **fine))
+    return out
+
+
+def paper_resolution_lines(rows, imp_rows):
+    """RESULTS lines on the paper-scheme run at the paper's resolution (d/dp 18), against the
+    implicit viscous step at the same resolution and Glowinski's plateau speed."""
+    r18 = next((r for r in rows if r["resolution"] == 18.0 and "uy30" in r), None)
+    i18 = next((r for r in imp_rows if r["resolution"] == 18.0 and "uy30" in r), None)
+    if r18 is None:
+        return ["", "The paper's explicit scheme at its resolution (d/dp = 18) has not been run."]
+    _, d = load(r18["tag"])
+    u_g = reference_data.GLOWINSKI2001_SDD_PLATEAU_SPEED
+    top = float(np.max(np.abs(d[:, 3])))
+    out = ["", f"d/dp = 18, the paper's resolution ({r18['n_particles']} particles with the walls; "
+           "the paper counts 62230), with the paper's explicit scheme: `python "
+           "experiments/sdd/run.py production --res 18 --scheme paper` (checkpointed every 100 "
+           f"steps, `--resume`), run on 2026-12-21 at {code_of(r18)}: {r18['steps']} steps "
+           f"(mean dt {r18['mean_dt']:.5f} from the step control of eq 18), "
+           f"**{r18['wall_seconds']:.0f} s** on the 2 cores "
+           f"({r18['wall_seconds'] / r18['steps']:.2f} s per step, checkpoints and frames "
+           "included; the machine otherwise idle but for 3 min of test files near the start, "
+           "with hypervisor steal time of up to a third of the CPU at times, so an upper bound)."
+           f" Largest settling speed {top:.4f}, {100 * (top - u_g) / u_g:+.2f} % from Glowinski "
+           f"et al.'s plateau {u_g:.4f}."]
+    if i18 is not None:
+        _, di = load(i18["tag"])
+        t = np.linspace(0.5, 30.0, 300)
+        dy = np.abs(np.interp(t, d[:, 0], d[:, 2]) - np.interp(t, di[:, 0], di[:, 2]))
+        du = np.abs(np.interp(t, d[:, 0], d[:, 3]) - np.interp(t, di[:, 0], di[:, 3]))
+        out[-1] += (f" The implicit viscous step at the same resolution (below) took "
+                    f"{i18['wall_seconds']:.0f} s in {i18['steps']} steps, "
+                    f"{r18['wall_seconds'] / i18['wall_seconds']:.1f}x less; its trajectory lies "
+                    f"within {dy.max():.4f} in y and {du.max():.4f} in u_y of the explicit one "
+                    f"over t = 0.5-30 ({abs(r18['y30'] - i18['y30']):.4f} and "
+                    f"{abs(r18['uy30'] - i18['uy30']):.4f} at t = 30). Issue 15's target for the "
+                    "faster of the two, 15 min (900 s), is not met.")
     return out
 
 
@@ -291,6 +362,13 @@ def main():
                      f"{r['wall_seconds']:.0f} | {r['y30']:.4f} | {y_p} | "
                      f"{100 * (r['y30'] - y_p) / drop:+.2f} % | {r['uy30']:.4f} | {u_p} | "
                      f"{100 * (r['uy30'] - u_p) / abs(u_p):+.2f} % | {code_of(r)} |")
+    earlier = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(EARLIER_DIR, "*.json")))]
+    if earlier:
+        lines += ["", "The same runs made with earlier code versions (results/earlier/, replaced "
+                  "above by reruns with the code of the d/dp 18 run): " + "; ".join(
+                      f"d/dp {r['resolution']:g} ({code_of(r)}): {r['steps']} steps, y(30) "
+                      f"{r['y30']:.4f}, u_y(30) {r['uy30']:.4f}"
+                      for r in sorted(earlier, key=lambda r: r["resolution"])) + "."]
     lines += paper_scheme_convergence(rows, y_p, u_p)
     old_rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(COMP, "res*_whm_V100.json")))]
     if old_rows:
@@ -307,12 +385,7 @@ def main():
                   "experiments/sdr/NOTES.md); the effect of the operator and that of the smaller "
                   "step were not separated. The wall times were measured while the 2 cores ran "
                   "other jobs as well (2 to 5 at a time), so they are upper bounds."]
-    lines += ["", "d/dp = 11 (run at commit 2a179ab, with the row-layout pair sums, while the machine "
-              "also ran the test suite) is the largest run made here with the paper's explicit "
-              "viscous step. At the paper's resolution (d/dp = 18, 62230 particles; "
-              "`production.toml`, `jsph run sdd --config experiments/sdd/production.toml`) that "
-              "scheme needs about 2500 steps (the step count grows as (d/dp)^2 under the viscous "
-              "limit of eq 18), several hours on these 2 cores; no GPU was lent to this project."]
+    lines += paper_resolution_lines(rows, imp_rows)
     if imp_rows:
         lines += ["", "### Implicit viscous step (`viscous_time=implicit`, beyond the paper)", "",
                   "Crank-Nicolson viscous predictor (README, Numerical choices): the viscous limit "
@@ -531,47 +604,11 @@ def main():
             reference_data.GLOWINSKI2001_SOURCE + ": plateau speed 5.57 cm/s", **common))
     same, fits = paper_scheme_fits(rows)
     if same:
-        fine = dict(resolution={"d_over_dp": same[-1]["resolution"]},
-                    n_particles=same[-1]["n_particles"],
-                    resolutions_d_over_dp=[r["resolution"] for r in same],
-                    n_particles_each=[r["n_particles"] for r in same], code=code_of(same[-1]))
-        res = "/".join(f"{r['resolution']:g}" for r in same)
-        for key, ref, what in (("uy30", u_p, "u_y(t=30)"), ("y30", y_p, "y(t=30)")):
-            fit = fits[key]
-            metrics.append(summary.criterion(
-                f"{what} converges monotonically, paper scheme, d/dp {res}",
-                "successive differences of one sign (needed for an observed order and a "
-                "Richardson extrapolation)", float(fit is not None), fit is not None,
-                values=[r[key] for r in same], **fine))
-            if fit is None:
-                continue
-            metrics.append(summary.own_value(f"{what} observed order, paper scheme",
-                                             fit["order"], "self-convergence", **fine))
-            metrics.append(summary.relative_error(
-                f"{what} Richardson-extrapolated, paper scheme", fit["extrapolated"], ref, src,
-                observed_order=fit["order"], **fine))
+        metrics += convergence_metrics(same, fits, "paper scheme", src, code=code_of(same[-1]))
     if len(mid_rows) == 3:
         hs = [1.0 / r["resolution"] for r in mid_rows]
-        fine = dict(resolution={"d_over_dp": mid_rows[-1]["resolution"]},
-                    n_particles=mid_rows[-1]["n_particles"],
-                    resolutions_d_over_dp=[r["resolution"] for r in mid_rows],
-                    n_particles_each=[r["n_particles"] for r in mid_rows])
-        for key, ref, what in (("uy30", u_p, "u_y(t=30)"), ("y30", y_p, "y(t=30)")):
-            vals = [r[key] for r in mid_rows]
-            fit = summary.richardson(hs, vals)
-            metrics.append(summary.criterion(
-                f"{what} converges monotonically, midpoint scheme, d/dp "
-                + "/".join(f"{r['resolution']:g}" for r in mid_rows),
-                "successive differences of one sign (needed for an observed order and a "
-                "Richardson extrapolation)", float(fit is not None), fit is not None,
-                values=vals, **fine))
-            if fit is None:
-                continue
-            metrics.append(summary.own_value(f"{what} observed order, midpoint scheme",
-                                             fit["order"], "self-convergence", **fine))
-            metrics.append(summary.relative_error(
-                f"{what} Richardson-extrapolated, midpoint scheme", fit["extrapolated"], ref, src,
-                observed_order=fit["order"], **fine))
+        mid_fits = {k: summary.richardson(hs, [r[k] for r in mid_rows]) for k in ("uy30", "y30")}
+        metrics += convergence_metrics(mid_rows, mid_fits, "midpoint scheme", src)
     for sw in sweeps:  # Table 1 sweeps (table1_sweep.py, loaded above), one member per V
         scheme = sw["scheme"]
         for m in sw["members"]:
