@@ -151,8 +151,9 @@ def fit_positive(
     ``init``: {name: initial value}; ``loss`` takes {name: value} (traced scalars) and returns a
     scalar; ``args``: arrays it reads, passed to the compiled optimiser step as arguments rather
     than closed over as constants (a case's :class:`~jsph.step.CaseArrays` and neighbour list,
-    see :func:`trajectory_fn`; XLA folds embedded arrays at compile time). method 'lbfgs' (default): ``optax.lbfgs`` with a line search (each iteration may
-    call the loss a few times): ``linesearch`` 'backtracking' (default; Armijo backtracking,
+    see :func:`trajectory_fn`; XLA folds embedded arrays at compile time).
+    method 'lbfgs' (default): ``optax.lbfgs`` with a line search (each iteration may call the
+    loss a few times): ``linesearch`` 'backtracking' (default; Armijo backtracking,
     ``optax.scale_by_backtracking_linesearch``) or 'zoom' (optax's default strong-Wolfe zoom,
     whose program holds more copies of the loss: the notebook's twin fit took 99 s with it
     against 70 s, compilation included, and 7 against 8 iterations, on this CPU); 'adam': Adam

@@ -268,10 +268,10 @@ def test_joint_optax_fit_recovers_two_coupled_parameters():
 
 @pytest.mark.parametrize("method", ["lbfgs", "adam"])
 def test_fit_positive_passes_args_to_the_loss(method):
-    """``args`` reach the loss as arguments of the compiled optimiser step: the minimum at the
-    value passed in (here 2.5) is found by both methods, and a second target through the same
-    step is found too (an argument, not a constant baked into the program). L-BFGS to 1e-6;
-    Adam (learning rate 0.3 on log V, cosine-decayed over 200 steps) to 1e-3 relative."""
+    """``args`` reach the loss as arguments of the compiled optimiser step: the minimum sits at
+    the value passed in, and both methods find it for two targets (2.5 and 0.4). L-BFGS to
+    1e-6; Adam (learning rate 0.3 on log V, cosine-decayed over 200 steps; measured 1.5e-5) to
+    1e-3 relative."""
     def loss(p, target):
         return jnp.log(p["V"] / target) ** 2
 

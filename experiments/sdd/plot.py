@@ -5,6 +5,7 @@ from __future__ import annotations
 import glob
 import json
 import os
+import subprocess
 
 import matplotlib
 
@@ -16,6 +17,7 @@ from run import TABLE1  # noqa: E402
 from jsph import reference_data, summary  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))  # the repository
 RES = os.path.join(HERE, "results")
 EARLIER_DIR = os.path.join(RES, "earlier")  # paper-scheme runs of earlier code, since rerun
 COMP = os.path.join(RES, "component")  # session-1 runs: per-component viscous form (see below)
@@ -91,9 +93,24 @@ EARLIER = {"res6_whm_V100": "before 40e6170", "res8_whm_V100": "before f91e9ae",
            "res11_whm_V100": "2a179ab"}
 
 
-# commits whose solver is the same for run_case: from c4463c3 to e7e7ad2 jsph/ changed only in
-# calibrate.py (the fit functions), which a run does not use (git diff --stat c4463c3 e7e7ad2)
-SAME_SOLVER = {"e7e7ad2": "c4463c3"}
+def solver_version(code):
+    """The first of the reference commits whose solver ``code`` shares: jsph/ identical apart
+    from calibrate.py (the fit functions, which run_case does not use), by ``git diff``. Other
+    labels (runs from before the commit field) are returned unchanged."""
+    for ref in SOLVER_REFERENCES:
+        if code == ref:
+            return ref
+        try:
+            same = subprocess.run(["git", "diff", "--quiet", ref, code, "--", "jsph",
+                                   ":!jsph/calibrate.py"], cwd=ROOT, capture_output=True)
+        except OSError:
+            return code
+        if same.returncode == 0:
+            return ref
+    return code
+
+
+SOLVER_REFERENCES = ("c4463c3",)  # the commit of the d/dp 18 run
 
 
 def paper_scheme_fits(rows):
@@ -104,7 +121,7 @@ def paper_scheme_fits(rows):
     for r in rows:
         if "uy30" in r:
             code = code_of(r)
-            by_code.setdefault(SAME_SOLVER.get(code, code), []).append(r)
+            by_code.setdefault(solver_version(code), []).append(r)
     same = max(by_code.values(), key=len, default=[])
     if len(same) < 3:
         return [], {}
@@ -123,7 +140,7 @@ def paper_scheme_convergence(rows, y_p, u_p):
                                              for r in rows if "uy30" in r) + ")."]
     out = [""]
     res = "/".join(f"{r['resolution']:g}" for r in same)
-    codes = "code " + "/".join(code_of(r) for r in same) + " (one solver: SAME_SOLVER in plot.py)"
+    codes = "code " + "/".join(code_of(r) for r in same) + " (one solver: plot.py solver_version)"
     for key, ref, what in (("uy30", u_p, "u_y(30)"), ("y30", y_p, "y(30)")):
         fit = fits[key]
         at = ", ".join(f"{r[key]:.4f}" for r in same)
