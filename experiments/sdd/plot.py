@@ -130,6 +130,15 @@ def paper_scheme_fits(rows):
     return same, {k: summary.richardson(hs, [r[k] for r in same]) for k in ("uy30", "y30")}
 
 
+ASYMPTOTIC_ORDER = 3.0  # above it an observed order is not that of a first/second-order scheme
+
+
+def monotone(vals):
+    """Successive differences of one sign (needed for an observed order)."""
+    d12, d23 = vals[0] - vals[1], vals[1] - vals[2]
+    return d12 * d23 > 0
+
+
 def paper_scheme_convergence(rows, y_p, u_p):
     """RESULTS lines: observed order and Richardson extrapolation of y(30) and u_y(30) from
     :func:`paper_scheme_fits`."""
@@ -143,15 +152,23 @@ def paper_scheme_convergence(rows, y_p, u_p):
     codes = "code " + "/".join(code_of(r) for r in same) + " (one solver: plot.py solver_version)"
     for key, ref, what in (("uy30", u_p, "u_y(30)"), ("y30", y_p, "y(30)")):
         fit = fits[key]
-        at = ", ".join(f"{r[key]:.4f}" for r in same)
+        vals = [r[key] for r in same]
+        at = ", ".join(f"{v:.4f}" for v in vals)
         if fit is None:
-            out.append(f"{what} at d/dp {res} ({at}, {codes}): not monotone, so "
-                       "no observed order or extrapolation.")
+            why = ("monotone, but the observed order falls outside 0.1-8" if monotone(vals)
+                   else "not monotone")
+            out.append(f"{what} at d/dp {res} ({at}, {codes}): {why}, so no observed order or "
+                       "extrapolation.")
         else:
             out.append(f"{what} at d/dp {res} ({at}, {codes}): observed order "
                        f"{fit['order']:.2f}, Richardson-extrapolated {fit['extrapolated']:.4f} "
                        f"(paper Table 1 at d/dp 18: {ref}; "
-                       f"{100 * (fit['extrapolated'] - ref) / abs(ref):+.2f} %).")
+                       f"{100 * (fit['extrapolated'] - ref) / abs(ref):+.2f} %)"
+                       + ("." if fit["order"] <= ASYMPTOTIC_ORDER else
+                          f"; an order above {ASYMPTOTIC_ORDER:g}, more than a first- or "
+                          "second-order scheme can give, says these resolutions are not in the "
+                          "asymptotic range, so the extrapolated value is not a converged "
+                          "estimate and its agreement with Table 1 is a coincidence of the fit."))
     return out
 
 
@@ -168,18 +185,26 @@ def convergence_metrics(three, fits, scheme, src, **extra):
     out = []
     for key, ref, what in (("uy30", u_p, "u_y(t=30)"), ("y30", y_p, "y(t=30)")):
         fit = fits[key]
+        vals = [r[key] for r in three]
+        mono = monotone(vals)
         out.append(summary.criterion(
             f"{what} converges monotonically, {scheme}, d/dp {res}",
             "successive differences of one sign (needed for an observed order and a "
-            "Richardson extrapolation)", float(fit is not None), fit is not None,
-            values=[r[key] for r in three], **fine))
+            "Richardson extrapolation)", float(mono), mono, values=vals, **fine))
         if fit is None:
             continue
         out.append(summary.own_value(f"{what} observed order, {scheme}", fit["order"],
                                      "self-convergence", **fine))
+        asym = fit["order"] <= ASYMPTOTIC_ORDER
+        out.append(summary.criterion(
+            f"{what} observed order in the asymptotic range, {scheme}",
+            f"observed order at most {ASYMPTOTIC_ORDER:g} (a first/second-order scheme); "
+            "otherwise the extrapolated value is not a converged estimate",
+            fit["order"], asym, **fine))
         out.append(summary.relative_error(f"{what} Richardson-extrapolated, {scheme}",
                                           fit["extrapolated"], ref, src,
-                                          observed_order=fit["order"], **fine))
+                                          observed_order=fit["order"],
+                                          asymptotic_range=asym, **fine))
     return out
 
 
