@@ -147,6 +147,13 @@ def write_summary(path, case, metrics, *, precision, device, wall_seconds, **ext
     return doc
 
 
+def monotone(values) -> bool:
+    """Three values whose successive differences have one sign (both non-zero): the condition
+    for an observed order of convergence."""
+    d12, d23 = float(values[0]) - float(values[1]), float(values[1]) - float(values[2])
+    return d12 * d23 > 0
+
+
 def richardson(spacings, values):
     """Observed order and Richardson-extrapolated value from three resolutions (any ratios).
 
@@ -161,9 +168,9 @@ def richardson(spacings, values):
     f = [float(x) for x in values]
     if len(h) != 3 or not (h[0] > h[1] > h[2] > 0):
         raise ValueError(f"richardson needs three decreasing spacings, got {spacings!r}")
-    d12, d23 = f[0] - f[1], f[1] - f[2]
-    if d23 == 0 or d12 * d23 <= 0:
+    if not monotone(f):
         return None
+    d12, d23 = f[0] - f[1], f[1] - f[2]
     ratio = d12 / d23
 
     def g(p):

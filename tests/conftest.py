@@ -15,20 +15,19 @@ os.environ.setdefault("JAX_COMPILATION_CACHE_DIR",
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 
-# the expensive LLVM passes cost compile time, which dominates these small cases (measured on a
-# 1.2k-particle gradient test: 58 s instead of 75 s of compilation, run time not longer)
-if "--xla_llvm_disable_expensive_passes" not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
-                               + " --xla_llvm_disable_expensive_passes=true").strip()
-# Many tests close over a case's arrays and neighbour list, which XLA then embeds as constants
-# and folds at compile time (arrays of thousands of rows; "Constant folding an instruction is
-# taking > 1s"). Without the folding the whole suite, run cold on the 2-core CPU, took 13 min
-# 52 s against 21 min 56 s with it (pytest, 227 and 226 tests, 2026-12-21, hours apart on a
-# machine whose speed varies); back to back, the V-gradient test compiled its two programs in
-# 39 s and 18 s against 57 s and 26 s. The subprocesses (CLI, notebooks) inherit the flags.
-if "constant_folding" not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = (os.environ["XLA_FLAGS"]
-                               + " --xla_disable_hlo_passes=constant_folding").strip()
+# The expensive LLVM passes cost compile time, which dominates these small cases (measured on a
+# 1.2k-particle gradient test: 58 s instead of 75 s of compilation, run time not longer).
+# Constant folding: many tests close over a case's arrays and neighbour list, which XLA then
+# embeds as constants and folds at compile time (arrays of thousands of rows; "Constant folding
+# an instruction is taking > 1s"). Without the folding the whole suite, run cold on the 2-core
+# CPU, took 13 min 52 s against 21 min 56 s with it (pytest, 227 and 226 tests, 2026-12-21,
+# hours apart on a machine whose speed varies); back to back, the V-gradient test compiled its
+# two programs in 39 s and 18 s against 57 s and 26 s. The subprocesses (CLI, notebooks)
+# inherit the flags.
+for _flag in ("--xla_llvm_disable_expensive_passes=true",
+              "--xla_disable_hlo_passes=constant_folding"):
+    if _flag.split("=")[0] not in os.environ.get("XLA_FLAGS", ""):
+        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + _flag).strip()
 
 import jax  # noqa: E402
 

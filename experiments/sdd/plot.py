@@ -70,8 +70,11 @@ def midpoint_section():
         for key, ref, what in (("uy30", u_p, "u_y(30)"), ("y30", y_p, "y(30)")):
             fit = summary.richardson(hs, [r[key] for r in rows])
             if fit is None:
-                lines.append(f"\n{what}: the three values do not converge monotonically, so "
-                             "no observed order or extrapolation.")
+                why = ("converge monotonically, but at an observed order outside 0.1-8"
+                       if summary.monotone([r[key] for r in rows]) else
+                       "do not converge monotonically")
+                lines.append(f"\n{what}: the three values {why}, so no observed order or "
+                             "extrapolation.")
             else:
                 lines.append(f"\n{what}: observed order {fit['order']:.2f}, Richardson-"
                              f"extrapolated {fit['extrapolated']:.4f} (paper Table 1: {ref}, "
@@ -93,35 +96,31 @@ EARLIER = {"res6_whm_V100": "before 40e6170", "res8_whm_V100": "before f91e9ae",
            "res11_whm_V100": "2a179ab"}
 
 
-def solver_version(code):
-    """The first of the reference commits whose solver ``code`` shares: jsph/ identical apart
-    from calibrate.py (the fit functions, which run_case does not use), by ``git diff``. Other
-    labels (runs from before the commit field) are returned unchanged."""
-    for ref in SOLVER_REFERENCES:
-        if code == ref:
-            return ref
-        try:
-            same = subprocess.run(["git", "diff", "--quiet", ref, code, "--", "jsph",
-                                   ":!jsph/calibrate.py"], cwd=ROOT, capture_output=True)
-        except OSError:
-            return code
-        if same.returncode == 0:
-            return ref
-    return code
-
-
-SOLVER_REFERENCES = ("c4463c3",)  # the commit of the d/dp 18 run
+def solver_version(code, ref):
+    """``ref`` where the solver of commit ``code`` is that of ``ref``: jsph/ identical apart from
+    calibrate.py (the fit functions, which run_case does not use), by ``git diff``; else
+    ``code`` (also for labels of runs from before the commit field)."""
+    if code == ref:
+        return ref
+    try:
+        same = subprocess.run(["git", "diff", "--quiet", ref, code, "--", "jsph",
+                               ":!jsph/calibrate.py"], cwd=ROOT, capture_output=True)
+    except OSError:
+        return code
+    return ref if same.returncode == 0 else code
 
 
 def paper_scheme_fits(rows):
     """(the three finest runs of the paper's scheme made with one code version, {key: Richardson
     fit or None} for y30 and uy30), or ([], {}) when there are not three such runs (runs of
     different versions differ in more than the resolution)."""
+    done = sorted((r for r in rows if "uy30" in r), key=lambda r: r["resolution"])
+    dated = [r for r in done if r.get("commit")]
+    ref = dated[-1]["commit"] if dated else None  # the finest run with a recorded commit
     by_code = {}
-    for r in rows:
-        if "uy30" in r:
-            code = code_of(r)
-            by_code.setdefault(solver_version(code), []).append(r)
+    for r in done:
+        code = code_of(r)
+        by_code.setdefault(solver_version(code, ref) if ref else code, []).append(r)
     same = max(by_code.values(), key=len, default=[])
     if len(same) < 3:
         return [], {}
@@ -131,12 +130,6 @@ def paper_scheme_fits(rows):
 
 
 ASYMPTOTIC_ORDER = 3.0  # above it an observed order is not that of a first/second-order scheme
-
-
-def monotone(vals):
-    """Successive differences of one sign (needed for an observed order)."""
-    d12, d23 = vals[0] - vals[1], vals[1] - vals[2]
-    return d12 * d23 > 0
 
 
 def paper_scheme_convergence(rows, y_p, u_p):
@@ -155,7 +148,7 @@ def paper_scheme_convergence(rows, y_p, u_p):
         vals = [r[key] for r in same]
         at = ", ".join(f"{v:.4f}" for v in vals)
         if fit is None:
-            why = ("monotone, but the observed order falls outside 0.1-8" if monotone(vals)
+            why = ("monotone, but the observed order falls outside 0.1-8" if summary.monotone(vals)
                    else "not monotone")
             out.append(f"{what} at d/dp {res} ({at}, {codes}): {why}, so no observed order or "
                        "extrapolation.")
@@ -168,7 +161,8 @@ def paper_scheme_convergence(rows, y_p, u_p):
                           f"; an order above {ASYMPTOTIC_ORDER:g}, more than a first- or "
                           "second-order scheme can give, says these resolutions are not in the "
                           "asymptotic range, so the extrapolated value is not a converged "
-                          "estimate and its agreement with Table 1 is a coincidence of the fit."))
+                          "estimate, and its agreement with Table 1 is no evidence of "
+                          "convergence."))
     return out
 
 
@@ -186,7 +180,7 @@ def convergence_metrics(three, fits, scheme, src, **extra):
     for key, ref, what in (("uy30", u_p, "u_y(t=30)"), ("y30", y_p, "y(t=30)")):
         fit = fits[key]
         vals = [r[key] for r in three]
-        mono = monotone(vals)
+        mono = summary.monotone(vals)
         out.append(summary.criterion(
             f"{what} converges monotonically, {scheme}, d/dp {res}",
             "successive differences of one sign (needed for an observed order and a "
