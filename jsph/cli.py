@@ -107,6 +107,8 @@ def cmd_run(args):
     except SimulationError as e:
         logging.getLogger("jsph").error("%s", e)
         return 3
+    except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: run_case saved a checkpoint
+        return 128 + int(getattr(e, "signum", 2))
     figs = plot.plot_all(out)
     summary["figures"] = figs
     print(json.dumps(summary, indent=2))
@@ -185,7 +187,7 @@ def cmd_sweep(args):
 
     jax.config.update("jax_enable_x64", args.precision == "float64")
     from jsph import io
-    from jsph.runner import SimulationError, _progress
+    from jsph.runner import SimulationError, _progress, terminate_as_interrupt
     from jsph.sweep import run_sweep, sweep_checkpoint_arrays, sweep_series
 
     field, label, values, case, params, numerics, run_kw, t_end, config = _sweep_cases(args)
@@ -226,18 +228,19 @@ def cmd_sweep(args):
 
     status, code = "complete", 0
     try:
-        res = run_sweep(case, numerics, params, t_end=t_end, n_steps=args.steps,
-                        steps_per_chunk=run_kw["steps_per_chunk"],
-                        common_dt=not args.per_member_dt, shard=args.shard, labels=labels,
-                        on_chunk=on_chunk, resume=resume, on_checkpoint=on_checkpoint,
-                        checkpoint_every=run_kw["checkpoint_every"])
+        with terminate_as_interrupt():  # SIGTERM saves the accepted steps as Ctrl-C does
+            res = run_sweep(case, numerics, params, t_end=t_end, n_steps=args.steps,
+                            steps_per_chunk=run_kw["steps_per_chunk"],
+                            common_dt=not args.per_member_dt, shard=args.shard, labels=labels,
+                            on_chunk=on_chunk, resume=resume, on_checkpoint=on_checkpoint,
+                            checkpoint_every=run_kw["checkpoint_every"])
     except (SimulationError, KeyboardInterrupt) as e:
         interrupted = isinstance(e, KeyboardInterrupt)
         msg = "interrupted" if interrupted else f"failed: {e}"
         logger.error("sweep %s; the accepted steps are kept (continue with --resume)"
                      if interrupted else "%s", "interrupted" if interrupted else e)
         res = getattr(e, "partial", None)
-        status, code = msg, 130 if interrupted else 3
+        status, code = msg, (128 + int(getattr(e, "signum", 2))) if interrupted else 3
         if res is None:
             return code
     finally:

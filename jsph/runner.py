@@ -7,11 +7,14 @@ dict summary. Only this module (and ``jsph.cli``) touch files; the step function
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
 import logging
 import os
+import signal
+import threading
 import time
 
 import jax
@@ -28,6 +31,37 @@ log = logging.getLogger("jsph")
 
 class SimulationError(RuntimeError):
     """The run diverged (NaN/Inf, particles leaving the domain) or could not continue."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch scheduler's stop, ``kill``) delivered to a run: handled as Ctrl-C is,
+    with ``signum`` for the exit status 128 + signum."""
+
+    def __init__(self, signum: int = signal.SIGTERM):
+        super().__init__(f"terminated by signal {signum}")
+        self.signum = int(signum)
+
+
+def _raise_terminated(signum, frame):
+    del frame
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """Inside the block SIGTERM raises :class:`Terminated` (a KeyboardInterrupt), so that a run
+    stopped by a scheduler or ``kill`` saves what it has as after Ctrl-C; the previous handler is
+    restored on leaving. Python runs the handler between bytecodes, so a signal that arrives
+    during a compiled chunk takes effect when the chunk returns. Outside the main thread (where
+    handlers cannot be set) it does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def make_advance(stepper, n_steps: int):
@@ -302,7 +336,7 @@ def run_case(
     config.setdefault("precision", "float64" if jax.config.jax_enable_x64 else "float32")
 
     program = _program(_CaseKey(case), numerics, int(steps_per_chunk))
-    stepper, advance = program.stepper, program.advance
+    stepper = program.stepper
     arrays = case_arrays(case)
 
     if resume and os.path.exists(ckpt) and os.path.exists(h5):
@@ -339,6 +373,43 @@ def run_case(
         bar.update(min(float(state.t), t_end))
     wall0 = time.perf_counter()
     steps0 = int(state.step)
+    clean = (state, nbrs, chunk, io.counts(h5))  # the last point with its output fully written
+    try:
+        with terminate_as_interrupt():
+            clean = _run_chunks(program, arrays, params, numerics, state, nbrs, chunk, t_end,
+                                h5, ckpt, ckpt_t, frame_every, checkpoint_every, max_steps, bar)
+    except KeyboardInterrupt as e:
+        clean = getattr(e, "clean", clean)
+        state, nbrs, chunk, _ = clean
+        if chunk > _checkpoint_chunk(ckpt):
+            _checkpoint(ckpt, state, nbrs, h5, chunk, clean[3])
+        log.error("interrupted at t = %.6g (step %d): checkpoint %s written; continue with "
+                  "--resume", float(state.t), int(state.step), ckpt)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if os.path.exists(h5):
+            io.write_xdmf(h5)
+            io.write_bodies_csv(h5, os.path.join(out_dir, "bodies.csv"))
+    state = clean[0]
+    wall = time.perf_counter() - wall0
+    summary = {
+        "case": case.name, "t": float(state.t), "steps": int(state.step),
+        "steps_this_run": int(state.step) - steps0, "wall_seconds": wall,
+        "n_particles": case.n, "out": os.path.abspath(out_dir),
+    }
+    io.atomic_write_text(os.path.join(out_dir, "summary.json"), json.dumps(summary, indent=2))
+    return state, summary
+
+
+def _run_chunks(program, arrays, params, numerics, state, nbrs, chunk, t_end, h5, ckpt, ckpt_t,
+                frame_every, checkpoint_every, max_steps, bar):
+    """The chunk loop of :func:`run_case`; returns ``(state, nbrs, chunk, (frames, series))`` at
+    the end. A KeyboardInterrupt leaves with that tuple of the last chunk whose output was fully
+    written as its ``clean`` attribute, for the checkpoint of the interrupted run."""
+    stepper, advance = program.stepper, program.advance
+    clean = (state, nbrs, chunk, io.counts(h5))
     try:
         while float(state.t) < t_end:
             if max_steps is not None and int(state.step) >= max_steps:
@@ -381,26 +452,25 @@ def run_case(
                     f"{ran.sum() / max(el, 1e-9):.1f} steps/s, dt={float(diag.dt[ran][-1]):.2e}, "
                     f"cg_res={float(np.max(diag.cg_residual[ran])):.1e}{cg}", refresh=False)
                 bar.update(min(float(state.t), t_end) - bar.n)
-    finally:
-        if bar is not None:
-            bar.close()
-        if os.path.exists(h5):
-            io.write_xdmf(h5)
-            io.write_bodies_csv(h5, os.path.join(out_dir, "bodies.csv"))
-    wall = time.perf_counter() - wall0
-    summary = {
-        "case": case.name, "t": float(state.t), "steps": int(state.step),
-        "steps_this_run": int(state.step) - steps0, "wall_seconds": wall,
-        "n_particles": case.n, "out": os.path.abspath(out_dir),
-    }
-    io.atomic_write_text(os.path.join(out_dir, "summary.json"), json.dumps(summary, indent=2))
-    return state, summary
+            clean = (state, nbrs, chunk, io.counts(h5))
+    except KeyboardInterrupt as e:
+        e.clean = clean
+        raise
+    return clean
 
 
-def _checkpoint(path, state, nbrs, h5, chunk):
-    """Write the atomic checkpoint of ``state`` (with the output's frame and series counts);
-    returns its time."""
-    nf, ns = io.counts(h5)
+def _checkpoint_chunk(path) -> int:
+    """The chunk counter of the checkpoint at ``path`` (-1 when there is none)."""
+    if not os.path.exists(path):
+        return -1
+    with np.load(path, allow_pickle=False) as z:  # reads that one entry only
+        return int(z["meta/chunk"])
+
+
+def _checkpoint(path, state, nbrs, h5, chunk, counts=None):
+    """Write the atomic checkpoint of ``state`` with the output's frame and series counts
+    (``counts``, else those of ``h5`` now); returns its time."""
+    nf, ns = io.counts(h5) if counts is None else counts
     arrays = state_to_arrays(state)
     arrays["nbrs/idx"] = np.asarray(nbrs.idx)
     arrays["nbrs/reference_position"] = np.asarray(nbrs.reference_position)

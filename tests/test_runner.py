@@ -61,7 +61,8 @@ def test_xdmf_names_existing_datasets(tmp_path):
 
 
 def test_kill_and_resume_gives_the_same_final_state(tmp_path):
-    """SIGKILL a CLI run mid-way, resume it, compare with an uninterrupted run (float64)."""
+    """SIGKILL a CLI run mid-way, resume it, compare with an uninterrupted run (float64); the same
+    with SIGTERM, which the run answers with a checkpoint and exit status 143."""
     sets = ["--set", "resolution=16", "--set", "length=2.0", "--set", "t_end=0.08",
             "--set", "steps_per_chunk=5", "--set", "checkpoint_every=1", "--set", "frame_every=2"]
     ref, cut = tmp_path / "ref", tmp_path / "cut"
@@ -93,6 +94,63 @@ def test_kill_and_resume_gives_the_same_final_state(tmp_path):
                   "series/t", "series/dt"):
             assert a[k].shape == b[k].shape, k
             # same program, same inputs, same neighbour list: identical to roundoff at most
+            np.testing.assert_allclose(b[k][()], a[k][()], rtol=0, atol=1e-12, err_msg=k)
+    # SIGTERM (a scheduler's stop): exit status 128 + 15, a checkpoint of the last written chunk
+    # (its series count is 5 steps per chunk), and --resume ends at the same state
+    term = tmp_path / "term"
+    sets2 = [*sets[:-4], "--set", "checkpoint_every=2", "--set", "frame_every=2"]
+    p = _cli(["run", "poiseuille", "--out", str(term), "--quiet", *sets2], log)
+    ck, sent, t0 = term / "checkpoint.npz", False, time.time()
+    while time.time() - t0 < 600 and p.poll() is None:
+        try:
+            sent = int(io.load_checkpoint(ck)["meta/chunk"]) >= 2
+        except Exception:  # absent or being replaced right now
+            pass
+        if sent:
+            p.send_signal(signal.SIGTERM)
+            break
+        time.sleep(0.02)
+    p.wait(timeout=60)
+    assert sent and p.returncode == 128 + signal.SIGTERM, log.read_text()
+    assert "interrupted at t" in log.read_text()
+    arr = io.load_checkpoint(ck)
+    assert int(arr["meta/series"]) == 5 * int(arr["meta/chunk"]) == int(arr["state/step"])
+    p = _cli(["run", "poiseuille", "--out", str(term), "--quiet", "--resume", *sets2], log)
+    assert p.wait(timeout=600) == 0, log.read_text()
+    with h5py.File(ref / "output.h5", "r") as a, h5py.File(term / "output.h5", "r") as b:
+        for k in ("series/t", "series/dt", "frames/position"):
+            np.testing.assert_allclose(b[k][-1], a[k][-1], rtol=0, atol=1e-12, err_msg=k)
+
+
+def test_interrupt_checkpoints_the_last_written_chunk_and_resumes(tmp_path, monkeypatch, caplog):
+    """Ctrl-C in the 3rd of 4 chunks of a run whose periodic checkpoint is only the one at t = 0:
+    the run saves a checkpoint of chunk 2 (the last one whose output was fully written, its frame and
+    series counts with it) and re-raises; --resume from it ends at the uninterrupted run's final
+    state (same chunks, same list: equal to rounding, 1e-12; float64)."""
+    case = poiseuille(resolution=10, t_end=0.05)
+    kw = dict(steps_per_chunk=3, quiet=True, checkpoint_every=1000)
+    run_case(case, Numerics(), tmp_path / "ref", **kw)
+    real, calls = io.append_series, []
+
+    def flaky(path, sel):
+        calls.append(path)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(path, sel)
+
+    monkeypatch.setattr(io, "append_series", flaky)
+    cut = tmp_path / "cut"
+    with caplog.at_level(logging.ERROR, logger="jsph"), pytest.raises(KeyboardInterrupt):
+        run_case(case, Numerics(), cut, **kw)
+    assert "checkpoint" in caplog.text and "--resume" in caplog.text
+    ck = io.load_checkpoint(cut / "checkpoint.npz")
+    assert int(ck["meta/chunk"]) == 2 and int(ck["meta/series"]) == 6  # 2 chunks of 3 steps
+    assert int(ck["state/step"]) == 6
+    monkeypatch.setattr(io, "append_series", real)
+    run_case(case, Numerics(), cut, resume=True, **kw)
+    with h5py.File(tmp_path / "ref" / "output.h5", "r") as a, h5py.File(cut / "output.h5") as b:
+        for k in ("frames/time", "frames/position", "series/t", "series/dt"):
+            assert a[k].shape == b[k].shape, k
             np.testing.assert_allclose(b[k][()], a[k][()], rtol=0, atol=1e-12, err_msg=k)
 
 

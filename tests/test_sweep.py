@@ -6,6 +6,7 @@ and bad --param input rejected before anything compiles."""
 import json
 import logging
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -21,7 +22,7 @@ from jsph import sweep as sweeps
 from jsph.calibrate import set_param
 from jsph.cases.box import build_box
 from jsph.config import Numerics
-from jsph.runner import SimulationError
+from jsph.runner import SimulationError, Terminated
 from jsph.step import make_stepper
 from jsph.sweep import batch_params, run_sweep, stack_params
 
@@ -277,7 +278,7 @@ def test_bad_sweep_input_is_rejected_before_compiling(args, message, tmp_path, c
 
 
 def test_cli_sweep_interrupted_then_resumed_equals_uninterrupted(tmp_path, capsys, monkeypatch):
-    """A sweep stopped by Ctrl-C keeps its accepted steps (sweep.h5 with status 'interrupted' and
+    """A sweep stopped by SIGTERM (as by Ctrl-C) keeps its accepted steps (sweep.h5 with status 'interrupted' and
     sweep_checkpoint.npz) and ``--resume`` finishes it with the same result as one run without a
     stop. The resumed run reallocates the neighbour lists at the saved states; only the padding of
     the lists changes, so the pair sums, and hence the results, agree to rounding (1e-12)."""
@@ -293,14 +294,14 @@ def test_cli_sweep_interrupted_then_resumed_equals_uninterrupted(tmp_path, capsy
         def chunk(info):
             on_chunk(info)
             seen.append(info)
-            if len(seen) == 2:
-                raise KeyboardInterrupt
+            if len(seen) == 2:  # what SIGTERM raises inside jsph.runner.terminate_as_interrupt
+                raise Terminated(signal.SIGTERM)
 
         return real(*a, on_chunk=chunk, **kw)
 
     monkeypatch.setattr(sweeps, "run_sweep", stopped_after_two_chunks)
     capsys.readouterr()
-    assert _cli_sweep(cut, *args) == 130
+    assert _cli_sweep(cut, *args) == 128 + signal.SIGTERM
     with h5py.File(cut / "sweep.h5", "r") as f:
         assert f.attrs["status"] == "interrupted"
         assert f["bodies/t"].shape == (2, 5)  # the initial state and the 4 accepted steps
