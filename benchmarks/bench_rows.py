@@ -1,4 +1,5 @@
-"""Time per step against the row width of the step's pair layout (``Numerics.row_slack``).
+"""Time per step against the row width of the step's pair layout (``Numerics.row_slack``, or with
+``--margins`` the rows that ``run_case`` measures, ``Numerics.row_margin``).
 
 For each problem and each ``--slacks`` value, side by side in one process: a stepper with that
 ``row_slack``, a compiled ``jsph.runner.make_advance`` chunk of ``--steps`` steps (its first call
@@ -11,9 +12,14 @@ sums a row in).
 Problems: SDD at d/dp 6 (8508 particles, default case) and the ``bench_core`` channel (40 across,
 periodic, about ``--channel`` particles, from the steady profile).
 
-Usage: python benchmarks/bench_rows.py [--slacks 1.1,0.95] [--steps 10] [--reps 3]
-       [--channel 80000] [--machine cpu2core]
-Writes benchmarks/results/rows_<machine>_float64.json (float64).
+With ``--margins 0,1.2`` the variants are ``Numerics(row_margin=m)`` at the default row_slack,
+each chunk called with ``jsph.runner.measured_row_width`` as its row width (margin 0: None, the
+capacity rule of row_slack), as ``run_case`` does.
+
+Usage: python benchmarks/bench_rows.py [--slacks 1.1,0.95 | --margins 0,1.2] [--steps 10]
+       [--reps 3] [--channel 80000] [--machine cpu2core]
+Writes benchmarks/results/rows_<machine>_float64.json (float64; with --margins
+rows_margin_<machine>_float64.json).
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ def _problems(channel_n):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--slacks", default="1.1,0.95")
+    ap.add_argument("--margins", default=None)
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--channel", type=int, default=80000)
@@ -53,23 +60,26 @@ def main(argv=None):
 
     from jsph.config import Numerics
     from jsph.provenance import git_info, machine_info
-    from jsph.runner import make_advance
+    from jsph.runner import make_advance, measured_row_width
     from jsph.step import make_stepper
 
-    slacks = [float(x) for x in a.slacks.split(",")]
+    by_margin = a.margins is not None
+    slacks = [float(x) for x in (a.margins if by_margin else a.slacks).split(",")]
     out = {"benchmark": "bench_rows", "command": " ".join(["python"] + sys.argv),
            "precision": "float64", "git": git_info(os.path.dirname(HERE)),
            "machine": machine_info(), "steps": a.steps, "reps": a.reps, "problems": {}}
     for name, case in _problems(a.channel).items():
         runs = {}
         for slack in slacks:
-            st = make_stepper(case, Numerics(row_slack=slack))
+            num = Numerics(row_margin=slack) if by_margin else Numerics(row_slack=slack)
+            st = make_stepper(case, num)
             s0 = st.init(case.params)
             nb = st.allocate(s0)
-            pairs = st.geometry(s0.r, nb)
+            width = measured_row_width(st, s0, nb) if by_margin else None
+            pairs = st.bind(st.arrays, width).geometry(s0.r, nb)
             counts = np.asarray(pairs.mask).reshape(case.n, pairs.width).sum(axis=1)
             adv = make_advance(st, a.steps)
-            args = (s0, nb, case.params, jnp.asarray(1e9, s0.r.dtype), st.arrays)
+            args = (s0, nb, case.params, jnp.asarray(1e9, s0.r.dtype), st.arrays, width)
             t0 = time.perf_counter()
             (s, _), d = adv(*args)
             jax.block_until_ready(s.u)
@@ -99,7 +109,9 @@ def main(argv=None):
                 "max_abs_u_difference_to_first_slack": float(np.max(np.abs(r["u"] - ref)))}
             print(name, case.n, slack, json.dumps(res["runs"][str(slack)]), flush=True)
         out["problems"][name] = res
-    path = os.path.join(HERE, "results", f"rows_{a.machine}_float64.json")
+    out["variant"] = "row_margin" if by_margin else "row_slack"
+    tag = "rows_margin" if by_margin else "rows"
+    path = os.path.join(HERE, "results", f"{tag}_{a.machine}_float64.json")
     with open(path, "w") as fh:
         json.dump(out, fh, indent=2)
 

@@ -158,7 +158,15 @@ class Numerics:
     16 printed digits, 9-12 % faster per step (benchmarks/bench_rows.py), but the SED ellipse's
     start has a row of 62 in 63 slots and a disc pressed on a wall overflowed it (the runner then
     reallocates), so it is not the default. A row that overflows makes the host reallocate a
-    larger list (and wider rows) and redo the chunk.
+    larger list (and wider rows) and redo the chunk. The rule for the paths that do not measure
+    their rows (sweeps, gradients, calibration, make_advance without row_width).
+    row_margin: ``run_case`` and ``advance_until`` size the rows on the host
+    (jsph.runner.measured_row_width): row_margin times the larger of the densest in-support row
+    at the start and the mean count pi (3h / dp)^2 - 1 (3-D: 4/3 pi (3h / dp)^3 - 1) of a
+    disordered arrangement at the case's spacing, which a lattice start relaxes towards
+    (measured on SDD at d/dp 6: densest row 49 at t = 0, 52 at t = 3, 54 from t = 14 to 30, while
+    the mean rose from 42.3 to 46.3). A row that overflows later redoes the chunk with rows
+    1.15 x wider. 0: rows from ``row_slack`` as on the other paths.
     """
 
     h_factor: float = 1.33
@@ -193,6 +201,7 @@ class Numerics:
     skin: float = 0.6
     capacity_multiplier: float = 1.3
     row_slack: float = 1.1
+    row_margin: float = 1.2
 
     def preconditioner(self, n_particles: int) -> str:
         """The CG preconditioner used for a case of ``n_particles`` ('auto' resolved)."""
@@ -239,6 +248,8 @@ class Numerics:
         check_range("skin", self.skin, 0.0, 3.0, low_open=True)
         check_range("capacity_multiplier", self.capacity_multiplier, 1.0, 10.0)
         check_range("row_slack", self.row_slack, 0.5, 2.0)
+        if self.row_margin != 0:
+            check_range("row_margin (or 0)", self.row_margin, 1.0, 3.0)
 
 
 PAPER_SCHEME = {"time_scheme": "paper", "wall_pressure": "zero_gradient",

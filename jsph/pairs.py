@@ -189,7 +189,9 @@ def row_width(capacity: int, n: int) -> int:
     with the default ``row_slack`` 1.1. The widest rows exceed the mean: measured at t = 0, 49
     in-support neighbours against a mean of 42.3 in SDD at d/dp 6 (width 70), 44 against 42.5 on
     a lattice (width 71), 62 against 43.3 round the SED ellipse. It grows with every
-    reallocation of the neighbour list."""
+    reallocation of the neighbour list. This is the rule of the paths that do not measure their
+    rows; ``run_case`` and ``advance_until`` size them to the densest row they find
+    (``jsph.runner.measured_row_width``)."""
     return max(1, int(math.ceil(capacity / max(n, 1))))
 
 

@@ -12,6 +12,7 @@ import dataclasses
 import functools
 import json
 import logging
+import math
 import os
 import signal
 import threading
@@ -24,7 +25,14 @@ import numpy as np
 from jsph import io
 from jsph.case import Case, Params
 from jsph.config import Numerics
-from jsph.step import Diagnostics, State, case_arrays, make_stepper, program_key
+from jsph.step import (
+    Diagnostics,
+    State,
+    case_arrays,
+    disordered_support_count,
+    make_stepper,
+    program_key,
+)
 
 log = logging.getLogger("jsph")
 
@@ -65,29 +73,62 @@ def terminate_as_interrupt():
 
 
 def make_advance(stepper, n_steps: int):
-    """jit-compiled ``advance(state, nbrs, params, t_end, arrays)``: n_steps steps, frozen once
-    t >= t_end. The case's :class:`~jsph.step.CaseArrays` are an argument (``stepper.bind``), not
-    constants of the program, so it serves every case of equal shapes and compiles in a time
-    that does not grow with the arrays' contents."""
+    """jit-compiled ``advance(state, nbrs, params, t_end, arrays, row_width=None)``: n_steps
+    steps, frozen once t >= t_end. The case's :class:`~jsph.step.CaseArrays` are an argument
+    (``stepper.bind``), not constants of the program, so it serves every case of equal shapes and
+    compiles in a time that does not grow with the arrays' contents. ``row_width`` (static: a
+    new value compiles a new program) is the slots per row of the step's pair layout, from
+    :func:`measured_row_width`; None takes the width from the list's capacity."""
 
-    def one(carry, params, t_end, arrays):
+    def one(carry, params, t_end, arrays, row_width):
         state, _ = carry
 
         def do(c):
-            return stepper.bind(arrays).step(c, params)
+            return stepper.bind(arrays, row_width).step(c, params)
 
         def skip(c):
             return c, frozen_diagnostics(c[0])
 
         return jax.lax.cond(state.t < t_end, do, skip, carry)
 
-    def advance(state, nbrs, params, t_end, arrays):
+    def advance(state, nbrs, params, t_end, arrays, row_width=None):
         def f(carry, _):
-            return one(carry, params, t_end, arrays)
+            return one(carry, params, t_end, arrays, row_width)
 
         return jax.lax.scan(f, (state, nbrs), None, length=n_steps)
 
-    return jax.jit(advance)
+    return jax.jit(advance, static_argnames="row_width")
+
+
+ROW_GROWTH = 1.15  # a row layout that overflowed while its list did not is redone this much wider
+
+
+def measured_row_width(stepper, state, nbrs, at_least: int | None = None) -> int | None:
+    """Slots per row of the step's pair layout for chunks that start at ``state`` on ``nbrs``:
+    ``Numerics.row_margin`` times the larger of the most in-support pairs of one particle there
+    (``stepper.densest_row``) and the mean count of a disordered arrangement
+    (:func:`jsph.step.disordered_support_count`), rounded up, and at least ``at_least``. None
+    where row_margin is 0: the step then takes the width from the list's capacity
+    (``Numerics.row_slack``)."""
+    margin = stepper.numerics.row_margin
+    if not margin:
+        return None
+    densest = max(int(stepper.densest_row(state, nbrs)),
+                  disordered_support_count(stepper.context))
+    return max(int(math.ceil(margin * densest)), int(at_least or 0), 1)
+
+
+def redo_after_overflow(stepper, nbrs, new_nbrs, state, row_width):
+    """``(nbrs, row_width)`` to redo a chunk from ``state`` that overflowed. Where the list
+    itself overflowed (jax-md's error code on the chunk's final list ``new_nbrs``), or the rows
+    follow the list's capacity (``row_width`` None), a grown list (:func:`grown_neighbor_list`)
+    and rows measured on it, no narrower than before; where only a row overflowed, the same list
+    and rows at least ``ROW_GROWTH`` times wider."""
+    if row_width is None or bool(np.asarray(new_nbrs.did_buffer_overflow)):
+        nbrs = grown_neighbor_list(stepper, nbrs, state)
+        return nbrs, measured_row_width(stepper, state, nbrs, row_width)
+    return nbrs, measured_row_width(stepper, state, nbrs,
+                                    int(math.ceil(ROW_GROWTH * row_width)) + 1)
 
 
 class _CaseKey:
@@ -108,21 +149,27 @@ class _CaseKey:
 
 class _Program:
     """A cached stepper and compiled chunk, with the static neighbour-list sizes (slots, cell-list
-    capacity) of the last list it ran with: a new case's list is padded up to them when it is
-    smaller (:func:`padded_neighbor_list`), so that it runs in the same compiled program."""
+    capacity) and row width of the last chunk it ran: a new case's list is padded up to them
+    when it is smaller (:func:`padded_neighbor_list`), and its rows widened, so that it runs in
+    the same compiled program."""
 
     def __init__(self, stepper, advance):
         self.stepper, self.advance = stepper, advance
         self.sizes = None
+        self.row_width = None
 
-    def fit(self, nbrs):
-        """``nbrs`` padded to the sizes this program last ran with, where it is not larger."""
+    def fit(self, nbrs, row_width=None):
+        """``(nbrs, row_width)`` padded and widened to what this program last ran with, where
+        they are not larger."""
         if self.sizes is not None:
             nbrs = padded_neighbor_list(nbrs, *self.sizes)
-        return nbrs
+        if row_width is not None and self.row_width is not None:
+            row_width = max(int(row_width), self.row_width)
+        return nbrs, row_width
 
-    def ran_with(self, nbrs):
+    def ran_with(self, nbrs, row_width=None):
         self.sizes = (int(nbrs.idx.shape[1]), nbrs.cell_list_capacity)
+        self.row_width = row_width
 
 
 def padded_neighbor_list(nbrs, slots: int, cell_capacity):
@@ -229,17 +276,19 @@ def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
         raise ValueError(f"chunk_steps = {chunk_steps!r} must be a positive number of steps")
     numerics = stepper.numerics
     advance = make_advance(stepper, int(chunk_steps))
+    width = measured_row_width(stepper, state, nbrs)
     grown = 0
     while float(state.t) < t_end:
-        (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, stepper.arrays)
+        (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, stepper.arrays, width)
         diag = jax.device_get(diag)
         if np.any(diag.overflow):
             if grown >= max_reallocations:
                 raise SimulationError(f"the neighbour list still overflows after {grown} "
                                       f"reallocations at t = {float(state.t):.6g}")
-            log.warning("neighbour list overflow at t = %.6g (capacity %d): reallocating and "
-                        "redoing the chunk", float(state.t), int(nbrs.idx.shape[1]))
-            nbrs = grown_neighbor_list(stepper, nbrs, state)
+            log.warning("neighbour list overflow at t = %.6g (capacity %d, rows of %s slots): "
+                        "reallocating and redoing the chunk", float(state.t),
+                        int(nbrs.idx.shape[1]), width)
+            nbrs, width = redo_after_overflow(stepper, nbrs, new_nbrs, state, width)
             grown += 1
             continue
         grown = 0
@@ -255,7 +304,7 @@ def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
 def grown_neighbor_list(stepper, nbrs, state):
     """After an overflow of ``nbrs``: a list allocated at ``state`` (None: the case's start), with
     at least 30 % more slots per particle than ``nbrs`` when a plain allocation is no larger."""
-    cap, n = int(nbrs.idx.shape[1]), int(nbrs.idx.shape[0])
+    cap, n = int(nbrs.idx.shape[1]), int(nbrs.reference_position.shape[0])
     new = stepper.allocate(state)
     if int(new.idx.shape[1]) <= cap:
         new = stepper.allocate(state, max(1, int(0.3 * cap / n)))
@@ -350,13 +399,17 @@ def run_case(
         n_frames, n_series = int(arr["meta/frames"]), int(arr["meta/series"])
         io.truncate(h5, n_frames, n_series)
         chunk = int(arr["meta/chunk"])
+        saved = int(arr.get("meta/row_width", -1))  # the rows the run had (-1: capacity rule)
+        width = measured_row_width(stepper, state, nbrs) if saved == -1 else saved
+        nbrs, width = program.fit(nbrs, width)
         ckpt_t = float(state.t)
         log.info("resumed from %s at t = %.6g (step %d)", ckpt, float(state.t), int(state.step))
     else:
         if resume:
             log.warning("--resume given but no checkpoint in %s; starting fresh", out_dir)
         state = stepper.init(params, arrays_in=arrays)
-        nbrs = program.fit(stepper.allocate(state))
+        nbrs = stepper.allocate(state)
+        nbrs, width = program.fit(nbrs, measured_row_width(stepper, state, nbrs))
         if initial_capacity is not None:
             # a stale reference position forces the first update to rebuild into the small list
             nbrs = dataclasses.replace(nbrs, idx=nbrs.idx[:, :initial_capacity],
@@ -366,23 +419,24 @@ def run_case(
                          dtype=np.asarray(state.r).dtype, dim=int(case.positions.shape[1]))
         io.append_frame(h5, float(state.t), int(state.step), state.r, state.u, state.p)
         chunk = 0
-        ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk)
+        ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk, width)
 
     bar = _progress(t_end, quiet, case.name)
     if bar is not None:
         bar.update(min(float(state.t), t_end))
     wall0 = time.perf_counter()
     steps0 = int(state.step)
-    clean = (state, nbrs, chunk, io.counts(h5))  # the last point with its output fully written
+    # the last point with its output fully written: state, list, chunk, output counts, rows
+    clean = (state, nbrs, chunk, io.counts(h5), width)
     try:
         with terminate_as_interrupt():
-            clean = _run_chunks(program, arrays, params, numerics, state, nbrs, chunk, t_end,
-                                h5, ckpt, ckpt_t, frame_every, checkpoint_every, max_steps, bar)
+            clean = _run_chunks(program, arrays, params, numerics, clean, t_end, h5, ckpt,
+                                ckpt_t, frame_every, checkpoint_every, max_steps, bar)
     except KeyboardInterrupt as e:
         clean = getattr(e, "clean", clean)
-        state, nbrs, chunk, _ = clean
+        state, nbrs, chunk, counts, width = clean
         if chunk > _checkpoint_chunk(ckpt):
-            _checkpoint(ckpt, state, nbrs, h5, chunk, clean[3])
+            _checkpoint(ckpt, state, nbrs, h5, chunk, width, counts)
         log.error("interrupted at t = %.6g (step %d): checkpoint %s written; continue with "
                   "--resume", float(state.t), int(state.step), ckpt)
         raise
@@ -403,26 +457,30 @@ def run_case(
     return state, summary
 
 
-def _run_chunks(program, arrays, params, numerics, state, nbrs, chunk, t_end, h5, ckpt, ckpt_t,
-                frame_every, checkpoint_every, max_steps, bar):
-    """The chunk loop of :func:`run_case`; returns ``(state, nbrs, chunk, (frames, series))`` at
-    the end. A KeyboardInterrupt leaves with that tuple of the last chunk whose output was fully
-    written as its ``clean`` attribute, for the checkpoint of the interrupted run."""
+def _run_chunks(program, arrays, params, numerics, start, t_end, h5, ckpt, ckpt_t, frame_every,
+                checkpoint_every, max_steps, bar):
+    """The chunk loop of :func:`run_case` from ``start`` = ``(state, nbrs, chunk, (frames,
+    series), row_width)``; returns that tuple at the end. A KeyboardInterrupt leaves with the
+    tuple of the last chunk whose output was fully written as its ``clean`` attribute, for the
+    checkpoint of the interrupted run."""
     stepper, advance = program.stepper, program.advance
-    clean = (state, nbrs, chunk, io.counts(h5))
+    clean = start
+    state, nbrs, chunk, _, width = start
     try:
         while float(state.t) < t_end:
             if max_steps is not None and int(state.step) >= max_steps:
                 break
             t_chunk = time.perf_counter()
-            program.ran_with(nbrs)
-            (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, arrays)
+            program.ran_with(nbrs, width)
+            (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, arrays, width)
             diag = jax.device_get(diag)
             if np.any(diag.overflow):
-                log.warning("neighbour list overflow at t = %.6g (capacity %d): reallocating and "
-                            "redoing the chunk", float(state.t), int(nbrs.idx.shape[1]))
-                nbrs = grown_neighbor_list(stepper, nbrs, state)
-                log.warning("new neighbour capacity %d", int(nbrs.idx.shape[1]))
+                log.warning("neighbour list overflow at t = %.6g (capacity %d, rows of %s slots):"
+                            " reallocating and redoing the chunk", float(state.t),
+                            int(nbrs.idx.shape[1]), width)
+                nbrs, width = redo_after_overflow(stepper, nbrs, new_nbrs, state, width)
+                log.warning("new neighbour capacity %d, rows of %s slots", int(nbrs.idx.shape[1]),
+                            width)
                 continue
             ran = diag.dt > 0
             what = diverged_message(diag, ran, int(state.step))
@@ -443,7 +501,7 @@ def _run_chunks(program, arrays, params, numerics, state, nbrs, chunk, t_end, h5
             if chunk % frame_every == 0 or done:
                 io.append_frame(h5, float(state.t), int(state.step), state.r, state.u, state.p)
             if chunk % checkpoint_every == 0 or done:
-                ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk)
+                ckpt_t = _checkpoint(ckpt, state, nbrs, h5, chunk, width)
             if bar is not None:
                 el = time.perf_counter() - t_chunk
                 its = diag.cg_iterations[ran]
@@ -452,7 +510,7 @@ def _run_chunks(program, arrays, params, numerics, state, nbrs, chunk, t_end, h5
                     f"{ran.sum() / max(el, 1e-9):.1f} steps/s, dt={float(diag.dt[ran][-1]):.2e}, "
                     f"cg_res={float(np.max(diag.cg_residual[ran])):.1e}{cg}", refresh=False)
                 bar.update(min(float(state.t), t_end) - bar.n)
-            clean = (state, nbrs, chunk, io.counts(h5))
+            clean = (state, nbrs, chunk, io.counts(h5), width)
     except KeyboardInterrupt as e:
         e.clean = clean
         raise
@@ -467,9 +525,10 @@ def _checkpoint_chunk(path) -> int:
         return int(z["meta/chunk"])
 
 
-def _checkpoint(path, state, nbrs, h5, chunk, counts=None):
+def _checkpoint(path, state, nbrs, h5, chunk, row_width, counts=None):
     """Write the atomic checkpoint of ``state`` with the output's frame and series counts
-    (``counts``, else those of ``h5`` now); returns its time."""
+    (``counts``, else those of ``h5`` now) and the row width of the pair layout (-1 for the
+    capacity rule); returns its time."""
     nf, ns = io.counts(h5) if counts is None else counts
     arrays = state_to_arrays(state)
     arrays["nbrs/idx"] = np.asarray(nbrs.idx)
@@ -477,5 +536,6 @@ def _checkpoint(path, state, nbrs, h5, chunk, counts=None):
     arrays["meta/frames"] = np.asarray(nf)
     arrays["meta/series"] = np.asarray(ns)
     arrays["meta/chunk"] = np.asarray(chunk)
+    arrays["meta/row_width"] = np.asarray(-1 if row_width is None else int(row_width))
     io.save_checkpoint(path, arrays)
     return float(state.t)

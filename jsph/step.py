@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from typing import Callable
 
 import equinox as eqx
@@ -231,6 +232,7 @@ class StepContext:
     displacement: Callable
     stages: "Stages"  # the stage functions the step calls (swappable, see :class:`Stages`)
     mg_grid: object | None = None  # the multigrid's cell grid when that preconditioner is used
+    row_width: int | None = None  # slots per row of the pair layout (None: jsph.pairs.row_width)
 
     @property
     def offset(self):  # the shift of positions into the padded neighbour-list box
@@ -286,10 +288,11 @@ class StepContext:
 
 
 def step_context(case: Case, numerics: Numerics, arrays: CaseArrays,
-                 stages: "Stages | None" = None) -> StepContext:
+                 stages: "Stages | None" = None, row_width: int | None = None) -> StepContext:
     """The :class:`StepContext` of ``case`` (host side: the padded box, the space, the multigrid
-    grid; ``stages`` default :class:`Stages`); the neighbour-list functions are made by
-    :func:`make_stepper`."""
+    grid; ``stages`` default :class:`Stages`; ``row_width`` the slots per row of the step's pair
+    layout, default from the list's capacity, see :func:`pair_pass`); the neighbour-list
+    functions are made by :func:`make_stepper`."""
     n, dim = case.positions.shape
     if dim not in (2, 3):
         raise ValueError(f"case {case.name!r}: positions have shape {case.positions.shape}; "
@@ -317,7 +320,7 @@ def step_context(case: Case, numerics: Numerics, arrays: CaseArrays,
     return StepContext(numerics=numerics, arrays=arrays, n=n, dim=dim, n_bodies=case.n_bodies,
                        dp=dp, h=h, box=box, periodic=periodic, pad=pad,
                        displacement=displacement, stages=stages or Stages(),
-                       mg_grid=mg_grid)
+                       mg_grid=mg_grid, row_width=None if row_width is None else int(row_width))
 
 
 def wrap_periodic(ctx: StepContext, r):
@@ -327,10 +330,34 @@ def wrap_periodic(ctx: StepContext, r):
 
 def pair_pass(ctx: StepContext, r, nbrs):
     """The pair geometry (``jsph.pairs.pair_geometry``) of positions ``r`` on the rows of
-    ``nbrs``, rows sized to the live couplings of the kernel support."""
-    cap = support_capacity(int(nbrs.idx.shape[1]), ctx.h, ctx.numerics.skin * ctx.dp,
-                           ctx.numerics.row_slack, ctx.dim)
-    return pair_geometry(r, nbrs.idx, ctx.displacement, ctx.h, width=row_width(cap, ctx.n))
+    ``nbrs`` in the row layout: ``ctx.row_width`` slots per row where the host measured the
+    densest row (:func:`jsph.runner.measured_row_width`), else the width that the list's
+    capacity gives (``Numerics.row_slack``, :func:`jsph.pairs.row_width`). A row with more
+    in-support pairs than slots sets ``overflow``."""
+    if ctx.row_width is not None:
+        width = ctx.row_width
+    else:
+        cap = support_capacity(int(nbrs.idx.shape[1]), ctx.h, ctx.numerics.skin * ctx.dp,
+                               ctx.numerics.row_slack, ctx.dim)
+        width = row_width(cap, ctx.n)
+    return pair_geometry(r, nbrs.idx, ctx.displacement, ctx.h, width=width)
+
+
+def densest_support_row(ctx: StepContext, r, idx):
+    """The largest number of in-support pairs (0 < r_ij < 3h) of one particle on the list
+    ``idx`` at positions ``r`` (jittable): the narrowest row layout that holds them all."""
+    pairs = pair_geometry(r + ctx.offset, idx, ctx.displacement, ctx.h)
+    counts = jax.ops.segment_sum(pairs.mask.astype(jnp.int32), pairs.i, num_segments=ctx.n)
+    return jnp.max(counts, initial=0)
+
+
+def disordered_support_count(ctx: StepContext) -> float:
+    """Mean number of other particles inside the support 3h of one particle when particles of
+    volume dp^d are placed at random: pi (3h/dp)^2 - 1 in 2-D, 4/3 pi (3h/dp)^3 - 1 in 3-D
+    (49.0 and 265 at h = 1.33 dp). A lattice start has fewer (42.5 in 2-D) and relaxes towards
+    it as the particles move."""
+    q = 3.0 * ctx.h / ctx.dp
+    return (math.pi * q**2 if ctx.dim == 2 else 4.0 / 3.0 * math.pi * q**3) - 1.0
 
 
 def kernel_sums(ctx: StepContext, pairs):
@@ -873,9 +900,11 @@ class Stepper:
     """Pure functions of one case: ``init(params) -> State``, ``step(carry, params)``,
     ``allocate(state, extra_capacity=0) -> nbrs`` (host only; extra slots per particle),
     ``rebuild(nbrs_like, reference_position, error) -> nbrs`` (jittable; see
-    :func:`make_rollout`); ``arrays`` the :class:`CaseArrays` it reads and ``bind(arrays)`` the
-    same stepper reading others of equal shapes (traced ones inside ``jit``); ``context`` the
-    :class:`StepContext` its stages read."""
+    :func:`make_rollout`); ``arrays`` the :class:`CaseArrays` it reads and
+    ``bind(arrays, row_width=None)`` the same stepper reading others of equal shapes (traced ones
+    inside ``jit``), optionally with another row width of the pair layout; ``context`` the
+    :class:`StepContext` its stages read; ``densest_row(state, nbrs)`` the most in-support pairs
+    of one particle (jitted; for the host's choice of the row width)."""
 
     init: Callable
     step: Callable
@@ -889,10 +918,12 @@ class Stepper:
     bind: Callable | None = None
     initial_state: Callable | None = None
     context: StepContext | None = None
+    densest_row: Callable | None = None
 
 
 def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callable | None = None,
-                 arrays: CaseArrays | None = None, stages: Stages | None = None) -> Stepper:
+                 arrays: CaseArrays | None = None, stages: Stages | None = None,
+                 row_width: int | None = None) -> Stepper:
     """Build the stepper for ``case``: its step is :func:`step_midpoint` or :func:`step_paper`
     (``numerics.time_scheme``) on the case's :class:`StepContext`. Shapes, boxes and numerics are
     static; the particle arrays are read from ``arrays`` (default ``case_arrays(case)``; pass
@@ -905,7 +936,7 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
     """
     numerics = numerics or Numerics()
     arrays = case_arrays(case) if arrays is None else arrays
-    ctx = step_context(case, numerics, arrays, stages)
+    ctx = step_context(case, numerics, arrays, stages, row_width)
     support = 3.0 * ctx.h
     skin = numerics.skin * ctx.dp
     nl_box = ctx.box + 2.0 * ctx.pad
@@ -961,15 +992,24 @@ def make_stepper(case: Case, numerics: Numerics | None = None, dt_reduce: Callab
         r = arrays.positions if state is None else state.r
         return nbr_fns.allocate(r + ctx.offset, extra_capacity=extra_capacity)
 
-    def bind(other: CaseArrays) -> Stepper:
-        """This stepper reading ``other`` (equal shapes; traced inside ``jit``)."""
-        return make_stepper(case, numerics, dt_reduce, arrays=other, stages=ctx.stages)
+    def bind(other: CaseArrays, row_width: int | None = None) -> Stepper:
+        """This stepper reading ``other`` (equal shapes; traced inside ``jit``), with rows of
+        ``row_width`` slots (default this stepper's, see :func:`pair_pass`)."""
+        width = ctx.row_width if row_width is None else row_width
+        return make_stepper(case, numerics, dt_reduce, arrays=other, stages=ctx.stages,
+                            row_width=width)
+
+    @jax.jit
+    def densest_row(state: State, nbrs):
+        """:func:`densest_support_row` at the state's positions on ``nbrs`` (host: int())."""
+        return densest_support_row(ctx, state.r, nbrs.idx)
 
     return Stepper(init=init, step=functools.partial(STEPS[numerics.time_scheme], ctx, dt_reduce),
                    allocate=allocate, displacement=ctx.displacement,
                    geometry=functools.partial(pair_pass, ctx), numerics=numerics, h=ctx.h,
                    rebuild=rebuild, arrays=arrays, bind=bind,
-                   initial_state=functools.partial(initial_state, ctx), context=ctx)
+                   initial_state=functools.partial(initial_state, ctx), context=ctx,
+                   densest_row=densest_row)
 
 def make_rollout(stepper: Stepper, n_steps: int, checkpoint: bool = True,
                  segment: int | None = None, light_carry: bool | str = True):

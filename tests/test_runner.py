@@ -204,6 +204,47 @@ def test_advance_until_matches_run_case_recovers_overflow_and_stops_on_divergenc
         list(advance_until(st, st.init(bad), st.allocate(), bad, 0.02, chunk_steps=3))
 
 
+def test_measured_rows_are_narrower_give_the_same_state_and_regrow_after_a_row_overflow(
+        monkeypatch, caplog):
+    """The rows the host measures (Numerics.row_margin 1.2 x the densest row or the disordered
+    mean count 49, whichever is larger) are narrower than the capacity rule's and hold every
+    in-support pair, so the run ends at the capacity rule's state (the same pairs, zero padding:
+    equal to rounding, 1e-12). Rows measured too narrow (monkeypatched to the densest row less
+    5) overflow: the chunk is redone on the same list with rows at least 1.15 x wider, to the
+    same state."""
+    import jsph.runner as runner
+
+    case = poiseuille(resolution=10, t_end=0.02)
+    st = make_stepper(case, Numerics())
+    s0 = st.init(case.params)
+    nb0 = st.allocate(s0)
+    width = runner.measured_row_width(st, s0, nb0)
+    densest = int(st.densest_row(s0, nb0))
+    assert densest <= 49 < width == 59 < st.geometry(s0.r, nb0).width  # capacity rule: 71
+
+    def end(numerics, nbrs):
+        stepper = make_stepper(case, numerics)
+        for s, nb, _ in advance_until(stepper, s0, nbrs, case.params, 0.02, chunk_steps=3):
+            pass
+        return s, nb
+
+    ref, _ = end(Numerics(row_margin=0.0), nb0)
+    own, _ = end(Numerics(), nb0)
+    np.testing.assert_allclose(np.asarray(own.r), np.asarray(ref.r), rtol=0, atol=1e-12)
+    real, calls = runner.measured_row_width, []
+
+    def narrow_first(stepper, state, nbrs, at_least=None):
+        calls.append(at_least)
+        return densest - 5 if len(calls) == 1 else real(stepper, state, nbrs, at_least)
+
+    monkeypatch.setattr(runner, "measured_row_width", narrow_first)
+    with caplog.at_level("WARNING", logger="jsph"):
+        regrown, nb = end(Numerics(), nb0)
+    assert f"rows of {densest - 5} slots" in caplog.text
+    assert calls[1] >= 1.15 * (densest - 5) and nb.idx.shape == nb0.idx.shape  # same list
+    np.testing.assert_allclose(np.asarray(regrown.r), np.asarray(ref.r), rtol=0, atol=1e-12)
+
+
 def test_cli_run_that_diverges_exits_3_and_keeps_its_frames(tmp_path):
     """`jsph run` on a Poiseuille channel with the paper's scheme (``scheme=paper``), gamma = 1 and
     no force limit (its explicit viscous step is unstable there; the default midpoint step's
