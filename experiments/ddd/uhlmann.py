@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import glob
 import json
+import math
 import os
 
 import numpy as np
@@ -59,6 +60,24 @@ def koblitz_curves():
                      "v": (v[:, 0] * s, v[:, 1] * u_ref_over_uc),
                      "x": (x[:, 0] * s, np.abs(x[:, 1] - 4.0))}
     return out
+
+
+def approach_sentence(preset, t_ref: float) -> str:
+    """How our closest-approach times approach the reference kiss ``t_ref`` with resolution:
+    their distances to it and the local orders log(e_k / e_k+1) / log(res_k+1 / res_k) between
+    successive resolutions (a fitted order needs them to agree, which we test, not assume)."""
+    res = [float(i["resolution"]) for i, _ in preset]
+    err = [abs(float(i["t_min_gap"]) - t_ref) for i, _ in preset]
+    text = ("distances to Uhlmann's kiss " + " / ".join(f"{e:.2f}" for e in err))
+    shrinking = all(b < a for a, b in zip(err, err[1:]))
+    if len(err) < 3 or not shrinking or min(err) == 0.0:
+        return text + (", shrinking with resolution." if shrinking else ", not monotone.")
+    orders = [math.log(err[k] / err[k + 1]) / math.log(res[k + 1] / res[k])
+              for k in range(len(err) - 1)]
+    agree = max(orders) - min(orders) < 0.5
+    return (text + ", shrinking with resolution at local orders "
+            + " / ".join(f"{q:.1f}" for q in orders)
+            + (" (consistent)." if agree else " (not one order, so none is fitted)."))
 
 
 def kiss_time(cur):
@@ -241,21 +260,23 @@ def section_and_metrics():
             f"{100 * abs(ck['trailing_peak_speed'] / cu['trailing_peak_speed'] - 1):.0f} % here);",
             f"the closest approach comes at t = {kisses} against their kisses at",
             f"{kiss_time(uh):.2f} and {kiss_time(ko):.2f} (the leading disc's steepest speed-up),",
-            "approaching them as the resolution grows, though not at an order we can fit (the",
-            "differences shrink faster than any power of dp over these three). After the kiss the",
+            approach_sentence(preset, kiss_time(uh)), "After the kiss the",
             "paths part: the trailing disc passes below the leading one at t =",
             f"{crossings} in ours against {cu['crossing_time']:.1f} (Uhlmann) and",
             f"{ck['crossing_time']:.1f} (Koblitz), and at t = {T_END_REF:.1f} the leading disc is",
             f"{laterals} d off the centreline against {cu['leading_lateral_at_end']:.1f} d in",
             "both:",
-            "ours swing less far. The run with no offset (both discs on the",
+            "ours swing less far." if all(c["leading_lateral_at_end_ours"]
+                                          < cu["leading_lateral_at_end"] for c in cmp)
+            else "ours swing less far at some resolutions.",
+            "The run with no offset (both discs on the",
             "centreline) stays in line longer and tumbles later still: the small offset, not the",
             "particle lattice alone, sets when our pair leaves the line. Our resolutions are",
             "below the paper's for its DDD2 (d/dp about 20), so the post-kiss difference is not",
             "yet a statement about the method; a d/dp 18 run is the next step.",
         ])]
-    lines += ["", "Figure: `uhlmann_comparison.png` (y, v and |x - 4| of both discs; lines ours, "
-              "markers theirs).", ""]
+    lines += ["", "Figure: `uhlmann_comparison.png` (y, v and |x - 4| of both discs; lines ours "
+              "with the default scheme at the preset offset, markers theirs).", ""]
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
     marks = {"Uhlmann 2005": "o", "Koblitz et al. 2017": "s"}
     for who, cur in refs.items():
@@ -263,9 +284,10 @@ def section_and_metrics():
             for k, key in enumerate(("y", "v", "x")):
                 ax[k].plot(*cur[disc][key], marks[who], ms=3.5, mfc="none", color=col,
                            label=f"{who}, {disc}" if k == 0 else None)
-    for n, (info, d) in enumerate(rs):
+    shown = preset or rs  # the default scheme at the preset offset (the table has the others)
+    for n, (info, d) in enumerate(shown):
         ours = our_curves(d)
-        ls = ("-", "--", ":", "-.")[n % 4]
+        ls = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))[n % 5]
         for disc, col in (("leading", "C0"), ("trailing", "C3")):
             for k, key in enumerate(("y", "v", "x")):
                 ax[k].plot(*ours[disc][key], ls, color=col, lw=1.2,
@@ -277,8 +299,8 @@ def section_and_metrics():
         a.set_xlim(0, 20)
         a.grid(alpha=0.3)
     ax[0].legend(fontsize=7)
-    fig.suptitle("DKT, Uhlmann's set-up (rho 1.5, Rep 391): jsph against Uhlmann 2005 and "
-                 "Koblitz et al. 2017")
+    fig.suptitle("DKT, Uhlmann's set-up (rho 1.5, Rep 391): jsph (default scheme, offset "
+                 "0.008 d) against Uhlmann 2005 and Koblitz et al. 2017")
     fig.tight_layout()
     fig.savefig(os.path.join(HERE, "uhlmann_comparison.png"), dpi=110)
     plt.close(fig)
