@@ -62,6 +62,31 @@ def koblitz_curves():
     return out
 
 
+def finest_sentence(preset) -> str:
+    """What the finest default-scheme run says about convergence of the path: whether its
+    trailing disc kissed the leading one as in the coarser runs and the references."""
+    info, d = preset[-1]
+    res = f"{float(info['resolution']):g}"
+    if info.get("kissing", True) or len(preset) < 2:
+        return (f"Our finest run is at d/dp {res}, below the paper's for its DDD2 (about 20), so "
+                "the post-kiss difference is not yet a statement about the method.")
+    ours = our_curves(d)
+    t, xo = ours["trailing"]["x"]
+    k = int(np.argmax(xo > 0.25))
+    tv, v = ours["trailing"]["v"]
+    late = tv > t[k]
+    j = int(np.argmax(np.where(late, v, -np.inf)))  # its slowest fall after leaving the wake
+    return (f"At d/dp {res}, however, the trailing disc leaves the leading one's wake before it "
+            f"drafts (|x - 4| > 0.25 d from t = {t[k]:.1f}), slows to a fall speed of "
+            f"{-v[j]:.2f} at t = {tv[j]:.1f} (the leading disc falls at about 0.75) and never "
+            f"kisses it (smallest gap {float(info['min_gap_over_d']):.2f} d at t = "
+            f"{float(info['t_min_gap']):.2f}). No coarser run and neither reference does this; we "
+            "take the run as suspect (possibly a numerical fault at this resolution) until it is "
+            "understood, and claim no convergence from it. Not yet checked: the upper disc's cut "
+            "from the particle lattice, whose left-right asymmetry grows with its offset in "
+            f"spacings ({0.008 * float(info['resolution']):.2f} dp at d/dp {res}).")
+
+
 def approach_sentence(preset, t_ref: float) -> str:
     """How our closest-approach times approach the reference kiss ``t_ref`` with resolution:
     their distances to it and the local orders log(e_k / e_k+1) / log(res_k+1 / res_k) between
@@ -271,9 +296,8 @@ def section_and_metrics():
             else "ours swing less far at some resolutions.",
             "The run with no offset (both discs on the",
             "centreline) stays in line longer and tumbles later still: the small offset, not the",
-            "particle lattice alone, sets when our pair leaves the line. Our resolutions are",
-            "below the paper's for its DDD2 (d/dp about 20), so the post-kiss difference is not",
-            "yet a statement about the method; a d/dp 18 run is the next step.",
+            "particle lattice alone, sets when our pair leaves the line.",
+            finest_sentence(preset),
         ])]
     lines += ["", "Figure: `uhlmann_comparison.png` (y, v and |x - 4| of both discs; lines ours "
               "with the default scheme at the preset offset, markers theirs).", ""]
@@ -290,7 +314,7 @@ def section_and_metrics():
         ls = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))[n % 5]
         for disc, col in (("leading", "C0"), ("trailing", "C3")):
             for k, key in enumerate(("y", "v", "x")):
-                ax[k].plot(*ours[disc][key], ls, color=col, lw=1.2,
+                ax[k].plot(*ours[disc][key], linestyle=ls, color=col, lw=1.2,
                            label=f"jsph {run_label(info)}, {disc}" if k == 0 else None)
     ax[0].set(xlabel="t / sqrt(d/g)", ylabel="y / d")
     ax[1].set(xlabel="t / sqrt(d/g)", ylabel="v / sqrt(g d)")
