@@ -82,9 +82,12 @@ def finest_sentence(preset) -> str:
             f"kisses it (smallest gap {float(info['min_gap_over_d']):.2f} d at t = "
             f"{float(info['t_min_gap']):.2f}). No coarser run and neither reference does this; we "
             "take the run as suspect (possibly a numerical fault at this resolution) until it is "
-            "understood, and claim no convergence from it. Not yet checked: the upper disc's cut "
-            "from the particle lattice, whose left-right asymmetry grows with its offset in "
-            f"spacings ({0.008 * float(info['resolution']):.2f} dp at d/dp {res}).")
+            "understood, and claim no convergence from it. Checked: both discs stay rigid (their "
+            "particles' largest and rms distances from the centre are the same in every saved "
+            "frame). Not yet checked: the start, where the offset shifts the upper disc's "
+            "particles against the surrounding fluid lattice by "
+            f"{0.008 * float(info['resolution']):.2f} dp at d/dp {res} (less at the coarser "
+            "resolutions).")
 
 
 def approach_sentence(preset, t_ref: float) -> str:
