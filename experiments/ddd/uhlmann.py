@@ -73,6 +73,12 @@ def finest_sentence(preset) -> str:
     ours = our_curves(d)
     t, xo = ours["trailing"]["x"]
     k = int(np.argmax(xo > 0.25))
+    cx, _, _ = COLUMNS[DISCS["trailing"]]
+    x0 = float(d[0, cx] - 4.0)
+
+    def ux(t_at):  # the trailing disc's lateral velocity at t_at (the column after its x)
+        return float(np.interp(t_at, d[:, 0], d[:, cx + 2]))
+
     tv, v = ours["trailing"]["v"]
     late = tv > t[k]
     j = int(np.argmax(np.where(late, v, -np.inf)))  # its slowest fall after leaving the wake
@@ -84,10 +90,10 @@ def finest_sentence(preset) -> str:
             "take the run as suspect (possibly a numerical fault at this resolution) until it is "
             "understood, and claim no convergence from it. Checked: both discs stay rigid (their "
             "particles' largest and rms distances from the centre are the same in every saved "
-            "frame). Not yet checked: the start, where the offset shifts the upper disc's "
-            "particles against the surrounding fluid lattice by "
-            f"{0.008 * float(info['resolution']):.2f} dp at d/dp {res} (less at the coarser "
-            "resolutions).")
+            "frame). Not yet checked: the start, where the upper disc's particle set is offset "
+            f"by {x0:+.4f} d ({x0 * float(info['resolution']):+.3f} dp) from the axis at d/dp "
+            f"{res} (nominal {float(info.get('x_offset', 0.008)):g} d), and its lateral velocity "
+            f"then grows smoothly, from {ux(2.8):+.4f} at t = 2.8 to {ux(4.5):+.4f} at t = 4.5.")
 
 
 def approach_sentence(preset, t_ref: float) -> str:
