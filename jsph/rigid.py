@@ -147,32 +147,55 @@ def body_centroids(positions, psi, body, n_bodies, reference, displacement):
     ``reference`` (B, d) is a point near each body (its previous centre): lever arms are taken
     relative to it with the minimum image, so a body straddling a periodic side stays whole.
     """
-    ref_j = reference[jnp.minimum(body, n_bodies - 1)]
-    d = jax.vmap(displacement)(positions, ref_j)
+    return reference + centroid_frame(positions, psi, body, n_bodies, reference, displacement)[1]
+
+
+def centre_velocities(u, vol, r_jc, m, body, n_bodies):
+    """Eqs (9)-(10) about the volume-weighted centre: u_c = sum_j V_j u_j / M_s and
+    omega = I_s^-1 sum_j V_j r_jc x u_j, I_s of :func:`particle_inertia`. Returns
+    (u_c (B, d), omega, I_s)."""
+    inertia = particle_inertia(vol, r_jc, body, n_bodies)
+    u_c = body_sum(vol[:, None] * u, body, n_bodies) / m[:, None]
+    ang = cross(r_jc, u)
+    omega = angular_velocity(inertia, body_sum(vol.reshape(vol.shape + (1,) * (ang.ndim - 1))
+                                                * ang, body, n_bodies))
+    return u_c, omega, inertia
+
+
+def centroid_frame(positions, psi, body, n_bodies, reference, displacement):
+    """Each body's volume-weighted centre of eq (12) with the current weights 1/psi, as an offset
+    from its reference point: returns (lever arms from the reference (N, d), that offset (B, d),
+    lever arms from the centre (N, d), volumes 1/psi (N,), M_s (B,)).
+
+    The reference point moves rigidly with the body's particles, but the weights change as the
+    fluid around the body rearranges, so the two points drift apart by a fraction of dp; eqs
+    (9)-(10) are taken about the centre, where sum_j r_js / psi_j = 0.
+    """
+    b = jnp.minimum(body, n_bodies - 1)
+    d = jax.vmap(displacement)(positions, reference[b])
     vol = 1.0 / psi
     m = body_sum(vol, body, n_bodies)
-    mean_d = body_sum(vol[:, None] * d, body, n_bodies) / m[:, None]
-    return reference + mean_d
+    shift = body_sum(vol[:, None] * d, body, n_bodies) / m[:, None]
+    return d, shift, d - shift[b], vol, m
 
 
 def rigid_body_velocities(positions, u, psi, body, n_bodies, centroid, displacement):
     """Translational and angular velocity of each body (eqs 9, 10, 12).
 
-    u_t = (1/M_s) sum_j u_j / psi_j;  omega = I_s^-1 sum_j (r_js x u_j) / psi_j,
-    M_s = sum_j 1/psi_j, I_s = sum_j |r_js|^2 / psi_j in 2-D (the tensor of
-    :func:`particle_inertia` in 3-D). Returns u_t (B, d), omega (B,) in 2-D or (B, 3) in 3-D,
-    lever arms (N, d).
+    u_c = (1/M_s) sum_j u_j / psi_j;  omega = I_s^-1 sum_j (r_jc x u_j) / psi_j,
+    M_s = sum_j 1/psi_j, I_s = sum_j |r_jc|^2 / psi_j in 2-D (the tensor of
+    :func:`particle_inertia` in 3-D), with r_jc the lever arm from the volume-weighted centre c of
+    the current weights (:func:`centroid_frame`). ``centroid`` (B, d) is the body's reference
+    point (its centre at t = 0, carried rigidly since); the returned u_t is the velocity of that
+    point, u_c + omega x (reference - c), so that a rigid field is returned unchanged whatever
+    the weights (about the reference point itself the moment sum_j r_js / psi_j would add a
+    spurious M_s (c - reference) x u_c to the angular momentum every step). Returns u_t (B, d),
+    omega (B,) in 2-D or (B, 3) in 3-D, lever arms from the reference point (N, d).
     """
-    c_j = centroid[jnp.minimum(body, n_bodies - 1)]
-    r_js = jax.vmap(displacement)(positions, c_j)
-    vol = 1.0 / psi
-    m = body_sum(vol, body, n_bodies)
-    inertia = particle_inertia(vol, r_js, body, n_bodies)
-    u_t = body_sum(vol[:, None] * u, body, n_bodies) / m[:, None]
-    ang = cross(r_js, u)
-    omega = angular_velocity(inertia, body_sum(vol.reshape(vol.shape + (1,) * (ang.ndim - 1))
-                                                * ang, body, n_bodies))
-    return u_t, omega, r_js
+    r_js, shift, r_jc, vol, m = centroid_frame(positions, psi, body, n_bodies, centroid,
+                                               displacement)
+    u_c, omega, _ = centre_velocities(u, vol, r_jc, m, body, n_bodies)
+    return u_c - omega_cross(omega, shift), omega, r_js
 
 
 def exact_inertia_velocities(positions, u, psi, body, n_bodies, centroid, displacement,
@@ -190,20 +213,19 @@ def exact_inertia_velocities(positions, u, psi, body, n_bodies, centroid, displa
     is divided by the exact tensor instead: omega = omega_old + I^-1 I_part (omega - omega_old),
     with ``inertia`` (B, 3, 3) the exact tensor at t = 0 turned by ``orientation`` (B, 4) to the
     world frame. Returns (u_t, omega, lever arms r_js)."""
-    u_t, omega, r_js = rigid_body_velocities(positions, u, psi, body, n_bodies, centroid,
-                                             displacement)
-    vol = 1.0 / psi
-    v_part = body_sum(vol, body, n_bodies)
-    i_part = particle_inertia(vol, r_js, body, n_bodies)
+    r_js, shift, r_jc, vol, v_part = centroid_frame(positions, psi, body, n_bodies, centroid,
+                                                    displacement)
+    u_c, omega, i_part = centre_velocities(u, vol, r_jc, v_part, body, n_bodies)
     a_mean = body_sum(vol[:, None] * uniform_acc, body, n_bodies) / v_part[:, None]
-    kept = body_u_old + dt * a_mean
-    u_t = kept + (u_t - kept) * (v_part / volume)[:, None]
+    # the old rigid motion's velocity at the centre, plus the volume-independent part
+    kept = body_u_old + omega_cross(body_omega_old, shift) + dt * a_mean
+    u_c = kept + (u_c - kept) * (v_part / volume)[:, None]
     if i_part.ndim == 1:
         omega = body_omega_old + (omega - body_omega_old) * (i_part / inertia)
     else:
         d_ang = jnp.einsum("bij,bj->bi", i_part, omega - body_omega_old)
         omega = body_omega_old + angular_velocity(world_inertia(inertia, orientation), d_ang)
-    return u_t, omega, r_js
+    return u_c - omega_cross(omega, shift), omega, r_js
 
 
 def rigid_velocity(u_t, omega, r_js, body, n_bodies):

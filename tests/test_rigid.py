@@ -36,7 +36,9 @@ def test_segment_sum_matches_loop_many_bodies():
     r = rng.uniform(0, 10, (n, 2))
     u = rng.normal(size=(n, 2))
     psi = rng.uniform(50, 70, n)
-    centre = np.stack([r[body == b].mean(0) for b in range(nb)])
+    # the volume-weighted centroid (eq 12's M_s weights), about which eq (10) is taken
+    centre = np.stack([np.average(r[body == b], axis=0, weights=1 / psi[body == b])
+                       for b in range(nb)])
     disp = lambda a, b: a - b  # noqa: E731
     u_t, om, _ = rigid.rigid_body_velocities(jnp.asarray(r), jnp.asarray(u), jnp.asarray(psi),
                                              jnp.asarray(body), nb, jnp.asarray(centre), disp)
@@ -49,6 +51,31 @@ def test_segment_sum_matches_loop_many_bodies():
         # 1e-12: the two differ only by summation order in float64
         np.testing.assert_allclose(np.asarray(u_t[b]), ut_ref, rtol=1e-12, atol=1e-13)
         np.testing.assert_allclose(float(om[b]), om_ref, rtol=1e-12, atol=1e-13)
+
+
+def test_rigid_motion_about_an_off_centre_reference_is_recovered():
+    """Eqs (9)-(11) return a rigid field unchanged when the body's reference point is not the
+    centroid of the current weights 1/psi (as after the fluid around a body has rearranged):
+    12 bodies, reference points up to 0.2 off their weighted centroids."""
+    rng = np.random.default_rng(3)
+    nb, n = 12, 1200
+    body = rng.integers(0, nb + 1, n)
+    r = rng.uniform(0, 10, (n, 2))
+    psi = rng.uniform(50, 70, n)
+    centre = np.stack([np.average(r[body == b], axis=0, weights=1 / psi[body == b])
+                       for b in range(nb)])
+    ref = centre + rng.uniform(-0.2, 0.2, centre.shape)
+    u_t, omega = rng.normal(size=(nb, 2)), rng.normal(size=nb)
+    b = np.minimum(body, nb - 1)
+    lever = r - ref[b]
+    u = u_t[b] + omega[b, None] * np.stack([-lever[:, 1], lever[:, 0]], 1)
+    got_t, got_om, _ = rigid.rigid_body_velocities(jnp.asarray(r), jnp.asarray(u),
+                                                   jnp.asarray(psi), jnp.asarray(body), nb,
+                                                   jnp.asarray(ref), lambda a, c: a - c)
+    # exact algebra: float64 rounding only (1e-12); about the reference point itself the
+    # angular momentum would carry M_s (c - ref) x u_t, an O(0.1) error in omega here
+    np.testing.assert_allclose(np.asarray(got_om), omega, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(got_t), u_t, rtol=0, atol=1e-12)
 
 
 def test_imposed_rotation_is_recovered_exactly():

@@ -57,13 +57,16 @@ def test_imposed_rigid_motion_is_recovered_exactly_in_3d():
     u_t = rng.normal(size=(5, 3))
     om = rng.normal(size=(5, 3))
     b = np.minimum(body, 4)
-    u = u_t[b] + np.cross(om[b], r - centre[b])
-    got_t, got_om, _ = rigid.rigid_body_velocities(jnp.asarray(r), jnp.asarray(u),
-                                                   jnp.asarray(psi), jnp.asarray(body), 5,
-                                                   jnp.asarray(centre), _disp)
-    # eqs (9)-(10) with the full tensor invert a rigid field exactly (rounding: 1e-11)
-    np.testing.assert_allclose(np.asarray(got_t), u_t, rtol=0, atol=1e-11)
-    np.testing.assert_allclose(np.asarray(got_om), om, rtol=0, atol=1e-11)
+    # about the weighted centroid, and about a reference point 0.3 away from it (the body's
+    # carried reference point once the weights 1/psi have changed)
+    for ref in (centre, centre + rng.uniform(-0.3, 0.3, centre.shape)):
+        u = u_t[b] + np.cross(om[b], r - ref[b])
+        got_t, got_om, _ = rigid.rigid_body_velocities(jnp.asarray(r), jnp.asarray(u),
+                                                       jnp.asarray(psi), jnp.asarray(body), 5,
+                                                       jnp.asarray(ref), _disp)
+        # eqs (9)-(10) with the full tensor invert a rigid field exactly (rounding: 1e-11)
+        np.testing.assert_allclose(np.asarray(got_t), u_t, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(np.asarray(got_om), om, rtol=0, atol=1e-11)
 
 
 def test_rotations_quaternions_and_their_composition():
