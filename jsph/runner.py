@@ -258,6 +258,17 @@ def warn_or_stop(diag, ran, numerics: Numerics, where: str, stop_note: str = "")
         log.warning("%s", msg)
 
 
+def logged_redo_after_overflow(stepper, nbrs, new_nbrs, state, row_width):
+    """:func:`redo_after_overflow` with a warning naming the chunk's start time and the old and
+    new capacity and row width."""
+    log.warning("neighbour list overflow at t = %.6g (capacity %d, rows of %s slots): "
+                "reallocating and redoing the chunk", float(state.t), int(nbrs.idx.shape[1]),
+                row_width)
+    nbrs, row_width = redo_after_overflow(stepper, nbrs, new_nbrs, state, row_width)
+    log.warning("new neighbour capacity %d, rows of %s slots", int(nbrs.idx.shape[1]), row_width)
+    return nbrs, row_width
+
+
 def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
                   chunk_steps: int = 10, max_reallocations: int = 4):
     """Advance ``state`` to ``t_end`` in memory, yielding ``(state, nbrs, diag)`` after each
@@ -285,10 +296,7 @@ def advance_until(stepper, state: State, nbrs, params: Params, t_end: float,
             if grown >= max_reallocations:
                 raise SimulationError(f"the neighbour list still overflows after {grown} "
                                       f"reallocations at t = {float(state.t):.6g}")
-            log.warning("neighbour list overflow at t = %.6g (capacity %d, rows of %s slots): "
-                        "reallocating and redoing the chunk", float(state.t),
-                        int(nbrs.idx.shape[1]), width)
-            nbrs, width = redo_after_overflow(stepper, nbrs, new_nbrs, state, width)
+            nbrs, width = logged_redo_after_overflow(stepper, nbrs, new_nbrs, state, width)
             grown += 1
             continue
         grown = 0
@@ -475,12 +483,7 @@ def _run_chunks(program, arrays, params, numerics, start, t_end, h5, ckpt, ckpt_
             (new_state, new_nbrs), diag = advance(state, nbrs, params, t_end, arrays, width)
             diag = jax.device_get(diag)
             if np.any(diag.overflow):
-                log.warning("neighbour list overflow at t = %.6g (capacity %d, rows of %s slots):"
-                            " reallocating and redoing the chunk", float(state.t),
-                            int(nbrs.idx.shape[1]), width)
-                nbrs, width = redo_after_overflow(stepper, nbrs, new_nbrs, state, width)
-                log.warning("new neighbour capacity %d, rows of %s slots", int(nbrs.idx.shape[1]),
-                            width)
+                nbrs, width = logged_redo_after_overflow(stepper, nbrs, new_nbrs, state, width)
                 continue
             ran = diag.dt > 0
             what = diverged_message(diag, ran, int(state.step))

@@ -27,23 +27,18 @@ PRESET_OFFSET = DEFAULTS["x_offset"]
 RUN_NOTES = {
     "ddd1_res8_cr4_midpoint": [
         "",
-        ("DDD1 at d/dp 8 is the odd one out: as the upper disc enters the lower one's wake it "
-         "drifts sideways (its x from 5.01 to 4.62 by t = 24, the lower disc's from 5.00 to "
-         '5.31; results/ddd1_res8_cr4_midpoint.csv), to the left although the 0.02 d offset that'
-         ' breaks the symmetry is to the right, so the pair tumble from a wider approach (0.36 '
-         'd, 2.9 dp, at t = 27.3). At d/dp 6 and 11 the upper disc stays in line until it kisses'
-         ' (0.096 d at t = 26.7 and 0.036 d at t = 29.1). We first read this as the particle '
-         "lattice's own asymmetry outweighing the offset; the mirror test of DDD2 at d/dp 8 "
-         '(below) speaks against that: there the upper disc leaves the wake on the side opposite '
-         'its offset for either sign of it (DDD1 itself was not mirrored). After'
-         ' tumbling the three settle at nearly the same speeds (u_y of the lower and upper disc '
-         'at t = 80: -0.186 / -0.209, -0.186 / -0.213, -0.175 / -0.208 at d/dp 6, 8, 11). The '
-         'd/dp 8 row is the rerun of 2026-12-18 with the PPE fix below: the same path as the run '
-         'before the fix (minimum gap 0.3581 d at t = 27.37 against 0.3586 d at t = 27.34; the '
-         'disc centres within 0.03 d of it over the whole run, u_y at t = 80 within 0.0004), so '
-         'the sideways drift does not come from the pressure residuals. Its wall time (2374 s '
-         'against 665 s for the first run) was taken on the CPU shared with a test run and with '
-         'the run stopped for 4 minutes during a benchmark, so it is not a speed figure.'),
+        ("DDD1 at d/dp 8, rerun on 2026-12-21 with the rigid-body fix of 665a1e1 (1132 steps, "
+         "747 s beside a test run): the upper disc stays in line behind the lower one (its x "
+         "from 5.01 to 4.99 by t = 24, the lower disc's from 5.00 to 4.98; "
+         "results/ddd1_res8_cr4_midpoint.csv), first contact (gap below 2 dp) at t = 24.6, "
+         "closest at t = 28.09 (0.38 dp, 0.048 d), and the pair tumble, as at d/dp 6 and 11 "
+         "(0.096 d at t = 26.7 and 0.036 d at t = 29.1, both made before the fix). Before the "
+         "fix the d/dp 8 run was the odd one out (results at 90fc494): as the upper disc entered"
+         " the lower one's wake it drifted sideways (x from 5.01 to 4.62 by t = 24), to the left"
+         " although the 0.02 d offset is to the right, and the pair tumbled from a wider "
+         "approach (0.36 d, 2.9 dp, at t = 27.3); that was the spurious spin of the old rigid "
+         "reduction (the DKT section below). The pressure-fix and multigrid-fix reruns described"
+         " next were all made before the rigid-body fix."),
         "",
         ('Pressure solves at d/dp 11 (39912 particles, multigrid CG), first run (before the '
          'fixes below): 43 of the 1955 steps ended'
@@ -75,15 +70,20 @@ RUN_NOTES = {
     ],
     "ddd2_res8_cr64_midpoint": [
         "",
-        ("DDD2 at d/dp 8 takes another path: the upper disc leaves the lower one's wake sideways"
-         ' at t = 6-9 (x from 4.0 to 3.2 while the lower stays at 4.0; '
-         'results/ddd2_res8_cr64_midpoint.csv), falls beside it, and the pair come closest only '
-         'at t = 19.6 near the bottom, 2.0 dp apart (no kissing by the 2 dp rule); at d/dp 6 the'
-         ' upper disc stays in the wake, kisses at t = 9.2 and tumbles. At Rep 391 the drafting '
-         'path depends on small disturbances (the 0.02 d offset that breaks the symmetry, the '
-         'particle lattice), so one run per resolution gives no converged DKT time here.'),
+        ("DDD2 at d/dp 8, rerun on 2026-12-21 with the rigid-body fix of 665a1e1 (855 steps, "
+         "373 s beside a test run): the upper disc stays in the lower one's wake (its x from "
+         "4.02 to 3.94 by t = 10, the lower disc's from 4.00 to 4.18; "
+         "results/ddd2_res8_cr64_midpoint.csv), first contact (gap below 2 dp) at t = 8.88, "
+         "closest at t = 9.53 (0.32 dp), and the pair tumble (the line of centres past 45 "
+         "degrees at t = 17.8, near the bottom). Before the fix (results at 90fc494) it took "
+         "another path: the upper disc left the wake sideways at t = 6-9 (x from 4.0 to 3.2), "
+         "fell beside the lower one and came closest only at t = 19.6 near the bottom, 2.0 dp "
+         "apart (no kissing), on the side opposite its offset for either sign of it (the mirror "
+         "test below). That was the spurious spin of the old rigid reduction (the DKT section "
+         "below), not the particle lattice."),
         "",
-        ('Mirror test (results/ddd2_res8_cr64_midpoint_off-0.02.*, 2026-12-18, 1481 s on the '
+        ('Mirror test, before the rigid-body fix (results/ddd2_res8_cr64_midpoint_off-0.02.*, '
+         '2026-12-18, 1481 s on the '
          'CPU shared with short analysis scripts): the same run with the upper disc offset 0.02 '
          'd to the left instead of the right. Up to t = 8 it is the mirror image of the preset '
          'run (8 - x of its discs within 0.06 d of the x of the preset run\'s, y within 0.05 d): '
@@ -102,30 +102,37 @@ RUN_NOTES = {
         ("The offset ensembles side by side: at d/dp 6 the drafting, kissing and tumbling "
          "hardly depend on the offset (offsets 0.005, 0.02, 0.04 d: closest approach at t = "
          "8.96-9.18, 0.45-0.55 dp, every run kisses and tumbles; the 0.005 and 0.04 d runs of "
-         "2026-12-18 on the idle CPU, 264 and 213 s); at d/dp 8 the upper disc leaves the wake "
-         "before it can kiss, for either sign of the offset."),
+         "2026-12-18 on the idle CPU, 264 and 213 s); at d/dp 8, before the rigid-body fix, the "
+         "upper disc left the wake before it could kiss for either sign of the offset (the "
+         "preset offset's rerun with the fix kisses at t = 9.53)."),
     ],
     "ddd2_res11_cr64_midpoint": [
         "",
         ("DDD2 at d/dp 11 (26140 particles), run to t = 26 on 2026-12-20 at d338683 (the "
-         "multigrid fix for rows cut loose): 1153 steps, 2040 s wall on the 2 cores, shared "
-         "from its 30th step with the SDM run of that day (1.2-1.4 s per step alone at the start, "
+         "multigrid fix for rows cut loose): 1153 steps, 2040 s wall on the 2 cores, shared from"
+         " its 30th step with the SDM run of that day (1.2-1.4 s per step alone at the start, "
          "1.7-1.9 s shared, no slowdown near contact; every pressure solve met cg_tol = 1e-6, "
          "the largest reported residual 9.99e-7). The first run (2026-12-18, before the fix) "
          "stopped at t = 13.1 at about 10 s per step near contact; the rerun follows it to "
-         "within 0.14 d in the disc centres up to there (minimum gap 0.2771 against 0.2763 dp "
-         "at t = 10.27). It behaves like d/dp 6, not like d/dp 8: the upper disc stays in the "
-         "wake (x = 4.02-4.06 to t = 10), kisses at t = 10.27 (0.28 dp, 0.025 d; d/dp 6: t = "
-         "9.18, 0.55 dp) and the pair tumble, the line of centres past 45 degrees from the "
-         "vertical at t = 15.6 (d/dp 6: 14.6), but more slowly: it turns back from 57 degrees "
-         "(t = 17) as the lower disc reaches the bottom wall (its centre about 0.5 d above it from "
-         "t = 21; the case has no body-wall contact force), where at d/dp 6 the pair had turned "
-         "past 90 degrees (t = 16.6) and swapped places before the bottom. At the bottom the "
-         "upper disc comes down beside the lower one, which rolls along the wall (x from 3.6 "
-         "to 6.4 over t = 21-26). As in DDD1, d/dp 8 is the odd one out (another path), so no "
-         "order or extrapolated value follows from the three resolutions."),
+         "within 0.14 d in the disc centres up to there (minimum gap 0.2771 against 0.2763 dp at"
+         " t = 10.27; both runs predate the rigid-body fix). It behaves like d/dp 6: the disc "
+         "stays in the wake (x = 4.02-4.06 to t = 10), kisses at t = 10.27 (0.28 dp, 0.025 d; "
+         "d/dp 6: t = 9.18, 0.55 dp) and the pair tumble, the line of centres past 45 degrees "
+         "from the vertical at t = 15.6 (d/dp 6: 14.6), but more slowly: it turns back from 57 "
+         "degrees (t = 17) as the lower disc reaches the bottom wall (its centre about 0.5 d "
+         "above it from t = 21; the case has no body-wall contact force), where at d/dp 6 the "
+         "pair had turned past 90 degrees (t = 16.6) and swapped places before the bottom. At "
+         "the bottom the upper disc comes down beside the lower one, which rolls along the wall "
+         "(x from 3.6 to 6.4 over t = 21-26). The d/dp 6 and 11 runs predate the fix and the "
+         "d/dp 8 run follows it, so no order or extrapolated value is taken from the three."),
     ],
 }
+
+
+def code(info):
+    """The solver revision of a run: its commit, or 'before 665a1e1' (the rigid-body fix) for a
+    run that recorded none."""
+    return f"before {uhlmann.RIGID_FIX}" if uhlmann.before_fix(info) else info["jsph_commit"][:7]
 
 
 def runs(name):
@@ -170,12 +177,12 @@ def offset_section(rs):
                 "horizontal offset, which breaks the left-right symmetry, varied (the disc's "
                 "particle count follows the lattice it is cut from):", "",
                 "| offset / d | particles | min gap / d | min gap / dp | t(min gap) | kissing | "
-                "tumbling | steps | wall s |", "|---|---|---|---|---|---|---|---|---|"]
+                "tumbling | steps | wall s | code |", "|---|---|---|---|---|---|---|---|---|---|"]
         for i in infos:
             out.append(f"| {i['x_offset']:g} | {i['n_particles']} | {i['min_gap_over_d']:.4f} | "
                        f"{i['min_gap_over_dp']:.2f} | {i['t_min_gap']:.2f} | "
                        f"{'yes' if i['kissing'] else 'no'} | {'yes' if i['tumbling'] else 'no'} "
-                       f"| {i['steps']} | {i['wall_seconds']:.0f} |")
+                       f"| {i['steps']} | {i['wall_seconds']:.0f} | {code(i)} |")
         kiss = sum(i["kissing"] for i in infos)
         out += ["", f"Across the {len(infos)} offsets t(min gap) spans {min(ts):.2f}-{max(ts):.2f} "
                 f"(mean {np.mean(ts):.2f}); {kiss} of {len(infos)} kiss, "
@@ -209,22 +216,25 @@ def resolution_section(rs):
     observed order and Richardson value (jsph.summary.richardson) of the time of closest approach
     and of the gap in units of d where three of them converge monotonically."""
     groups = {}
-    for info, _ in rs:
-        groups.setdefault((info["scheme"], info["repulsion"]), []).append(info)
+    for info, _ in rs:  # runs before and after the rigid-body fix are not mixed
+        groups.setdefault((info["scheme"], info["repulsion"], uhlmann.before_fix(info)),
+                          []).append(info)
     out = []
-    for (scheme, cr), infos in sorted(groups.items()):
+    for (scheme, cr, before), infos in sorted(groups.items()):
         infos = sorted(infos, key=lambda i: i["resolution"])
         if len(infos) < 2:
             continue
-        out += ["", f"Resolution study ({scheme}, c_r = {cr:g} at every d/dp; the paper's "
-                "Table 2 chose c_r for each resolution instead):", "",
+        made = (f"runs made before the rigid-body fix {uhlmann.RIGID_FIX}" if before
+                else "runs with the rigid-body fix")
+        out += ["", f"Resolution study ({scheme}, c_r = {cr:g} at every d/dp, {made}; the "
+                "paper's Table 2 chose c_r for each resolution instead):", "",
                 "| d/dp | particles | min gap / d | min gap / dp | t(min gap) | kissing | "
-                "tumbling | steps | wall s |", "|---|---|---|---|---|---|---|---|---|"]
+                "tumbling | steps | wall s | code |", "|---|---|---|---|---|---|---|---|---|---|"]
         for i in infos:
             out.append(f"| {i['resolution']:g} | {i['n_particles']} | {i['min_gap_over_d']:.4f} "
                        f"| {i['min_gap_over_dp']:.2f} | {i['t_min_gap']:.2f} | "
                        f"{'yes' if i['kissing'] else 'no'} | {'yes' if i['tumbling'] else 'no'} "
-                       f"| {i['steps']} | {i['wall_seconds']:.0f} |")
+                       f"| {i['steps']} | {i['wall_seconds']:.0f} | {code(i)} |")
         if len(infos) >= 3:
             last = infos[-3:]
             h = [1.0 / i["resolution"] for i in last]
@@ -304,8 +314,8 @@ def main():
             continue
         lines += [f"## {name.upper()}", "",
                   "| scheme | c_r | d/dp | particles | min gap / d | min gap / dp | t(min gap) | "
-                  "kissing | tumbling | steps | wall s |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "kissing | tumbling | steps | wall s | code |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for info, _ in rs:
             lines.append(
                 f"| {info['scheme']} | {info['repulsion']:g} | {info['resolution']:g} | "
@@ -313,7 +323,7 @@ def main():
                 f"{info['min_gap_over_d']:.4f} | {info['min_gap_over_dp']:.2f} | "
                 f"{info['t_min_gap']:.1f} | {'yes' if info['kissing'] else 'no'} | "
                 f"{'yes' if info['tumbling'] else 'no'} | {info['steps']} | "
-                f"{info['wall_seconds']:.0f} |")
+                f"{info['wall_seconds']:.0f} | {code(info)} |")
         for info, _ in rs:
             if info.get("stopped"):
                 note = (" (the c_r = 0.5 DDD2 run stopped at t = 29.95 when a particle left the "

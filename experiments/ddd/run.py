@@ -29,6 +29,7 @@ import numpy as np  # noqa: E402
 from jsph import io  # noqa: E402
 from jsph.cases import ddd  # noqa: E402
 from jsph.config import SCHEMES, scheme_numerics, scheme_tag  # noqa: E402
+from jsph.provenance import git_info  # noqa: E402
 from jsph.runner import SimulationError, run_case  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -106,6 +107,8 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
             "min_gap_over_dp": float(gap[k] / dp), "t_min_gap": float(t[k]),
             "kissing": bool(gap[k] < 2 * dp), "tumbling": tumbled,
             "stopped": stopped, "precision": "float64", "device": "cpu (2 cores)"}
+    if not analyse_only:  # the solver revision that made the run
+        info["jsph_commit"] = git_info(os.path.dirname(os.path.dirname(HERE)))["commit"]
     os.makedirs(RES, exist_ok=True)
     step = max(1, len(t) // 600)
     np.savetxt(os.path.join(RES, f"{tag}.csv"),

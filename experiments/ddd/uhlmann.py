@@ -33,6 +33,37 @@ HEIGHT = 24.0
 DISCS = {"leading": 0, "trailing": 1}  # our body index of each
 COLUMNS = {0: (1, 2, 4), 1: (5, 6, 8)}  # (x, y, v) columns of run.py's CSV per body
 T_END_REF = float(ref.UHLMANN2005_FALL_CM["trailing"][-1, 0] / T_C)  # 18.74: his figures end
+# the rigid-body fix of 665a1e1: eqs (9)-(10) about the centre of the current weights, not the
+# carried reference point; runs whose JSON names no jsph_commit were made before it
+RIGID_FIX = "665a1e1"
+
+
+FIX_NOTE = " ".join([
+    "Runs marked 'before 665a1e1' were made before the rigid-body fix of that commit (eqs 9-10",
+    "taken about the carried reference point instead of the centre of the current weights",
+    "1/psi, which added M_s (c - ref) x u_t to a body's angular momentum every step). The d/dp",
+    "18 run made then (results at 90fc494) was the odd one: its trailing disc spun up (theta",
+    "-2.4 rad by t = 5.6), left the leading disc's wake sideways at t = 5.6, slowed to 0.27 and",
+    "never kissed (smallest gap 0.97 d at t = 4.98; drafting peak 0.715). The mirrored start",
+    "(offset -0.008 d, to t = 4.6) gave its mirror image (lateral positions and velocities within",
+    "2 %), and with the fix the same",
+    "mirrored start gives omega = -0.0041 at t = 3.2 against +0.438 before: the spin came from",
+    "the reduction, not from the lattice or the offset. The runs without that mark were made",
+    "with the fix (their JSON's jsph_commit). The no-offset run at d/dp 6 and the paper-scheme",
+    "runs predate it.",
+])
+
+
+def first_contact_time(info, d):
+    """Our kiss: the first time the surface gap falls below 2 dp (run.py's kissing criterion);
+    None when it never does."""
+    below = np.nonzero(d[:, -1] < 2.0 / float(info["resolution"]))[0]
+    return float(d[below[0], 0]) if len(below) else None
+
+
+def before_fix(info) -> bool:
+    """Whether the run predates the rigid-body fix (no ``jsph_commit`` recorded)."""
+    return not info.get("jsph_commit")
 
 
 def uhlmann_curves():
@@ -63,45 +94,27 @@ def koblitz_curves():
 
 
 def finest_sentence(preset) -> str:
-    """What the finest default-scheme run says about convergence of the path: whether its
-    trailing disc kissed the leading one as in the coarser runs and the references."""
+    """What the finest default-scheme run says: whether its trailing disc kissed the leading one
+    as the coarser runs and the references do."""
     info, d = preset[-1]
     res = f"{float(info['resolution']):g}"
     if info.get("kissing", True) or len(preset) < 2:
         return (f"Our finest run is at d/dp {res}, below the paper's for its DDD2 (about 20), so "
                 "the post-kiss difference is not yet a statement about the method.")
-    ours = our_curves(d)
-    t, xo = ours["trailing"]["x"]
-    k = int(np.argmax(xo > 0.25))
-    cx, _, _ = COLUMNS[DISCS["trailing"]]
-    x0 = float(d[0, cx] - 4.0)
-
-    def ux(t_at):  # the trailing disc's lateral velocity at t_at (the column after its x)
-        return float(np.interp(t_at, d[:, 0], d[:, cx + 2]))
-
-    tv, v = ours["trailing"]["v"]
-    late = tv > t[k]
-    j = int(np.argmax(np.where(late, v, -np.inf)))  # its slowest fall after leaving the wake
-    return (f"At d/dp {res}, however, the trailing disc leaves the leading one's wake before it "
-            f"drafts (|x - 4| > 0.25 d from t = {t[k]:.1f}), slows to a fall speed of "
-            f"{-v[j]:.2f} at t = {tv[j]:.1f} (the leading disc falls at about 0.75) and never "
-            f"kisses it (smallest gap {float(info['min_gap_over_d']):.2f} d at t = "
-            f"{float(info['t_min_gap']):.2f}). No coarser run and neither reference does this; we "
-            "take the run as suspect (possibly a numerical fault at this resolution) until it is "
-            "understood, and claim no convergence from it. Checked: both discs stay rigid (their "
-            "particles' largest and rms distances from the centre are the same in every saved "
-            "frame). Not yet checked: the start, where the upper disc's particle set is offset "
-            f"by {x0:+.4f} d ({x0 * float(info['resolution']):+.3f} dp) from the axis at d/dp "
-            f"{res} (nominal {float(info.get('x_offset', 0.008)):g} d), and its lateral velocity "
-            f"then grows smoothly, from {ux(2.8):+.4f} at t = 2.8 to {ux(4.5):+.4f} at t = 4.5.")
+    return (f"At d/dp {res}, however, the trailing disc never kisses the leading one (smallest "
+            f"gap {float(info['min_gap_over_d']):.2f} d at t = {float(info['t_min_gap']):.2f}); "
+            "no coarser run and neither reference does this, so we take the run as suspect and "
+            "claim no convergence from it.")
 
 
 def approach_sentence(preset, t_ref: float) -> str:
-    """How our closest-approach times approach the reference kiss ``t_ref`` with resolution:
-    their distances to it and the local orders log(e_k / e_k+1) / log(res_k+1 / res_k) between
-    successive resolutions (a fitted order needs them to agree, which we test, not assume)."""
-    res = [float(i["resolution"]) for i, _ in preset]
-    err = [abs(float(i["t_min_gap"]) - t_ref) for i, _ in preset]
+    """How our first-contact times (:func:`first_contact_time`) approach the reference kiss
+    ``t_ref`` with resolution: their distances to it and the local orders
+    log(e_k / e_k+1) / log(res_k+1 / res_k) between successive resolutions (a fitted order needs
+    them to agree, which we test, not assume)."""
+    err = [abs(first_contact_time(i, d) - t_ref) for i, d in preset
+           if first_contact_time(i, d) is not None]
+    res = [float(i["resolution"]) for i, d in preset if first_contact_time(i, d) is not None]
     text = ("distances to Uhlmann's kiss " + " / ".join(f"{e:.2f}" for e in err))
     shrinking = all(b < a for a, b in zip(err, err[1:]))
     if len(err) < 3 or not shrinking or min(err) == 0.0:
@@ -112,6 +125,10 @@ def approach_sentence(preset, t_ref: float) -> str:
     return (text + ", shrinking with resolution at local orders "
             + " / ".join(f"{q:.1f}" for q in orders)
             + (" (consistent)." if agree else " (not one order, so none is fitted)."))
+
+
+def fmt_time(t):
+    return "-" if t is None else f"{t:.2f}"
 
 
 def kiss_time(cur):
@@ -155,9 +172,11 @@ def our_runs():
 
 
 def run_label(info):
-    """'d/dp R', with the upper disc's offset when it is not Uhlmann's 0.008 d."""
+    """'d/dp R', with the upper disc's offset when it is not Uhlmann's 0.008 d, and 'before
+    665a1e1' for a run made before the rigid-body fix."""
     off = info.get("x_offset", 0.008)
-    return f"d/dp {info['resolution']:g}" + ("" if off == 0.008 else f", offset {off:g} d")
+    return (f"d/dp {info['resolution']:g}" + ("" if off == 0.008 else f", offset {off:g} d")
+            + (f", before {RIGID_FIX}" if before_fix(info) else ""))
 
 
 def our_curves(d):
@@ -170,10 +189,11 @@ def our_curves(d):
     return out
 
 
-def compare(ours, theirs, t_max):
+def compare(ours, theirs, t_max, t_contact=None):
     """Largest and RMS |ours - theirs| of y per disc at their sample times up to ``t_max``
-    (ours interpolated), the trailing disc's largest fall speed before the kiss, the crossing
-    time and both lateral distances at ``t_max``."""
+    (ours interpolated), the trailing disc's drafting peak (its largest fall speed up to the
+    kiss: theirs up to :func:`kiss_time`, ours up to our first contact ``t_contact``, or
+    ``t_max`` if none), the crossing time and both lateral distances at ``t_max``."""
     m = {}
     for disc in DISCS:
         t, y = theirs[disc]["y"]
@@ -185,9 +205,10 @@ def compare(ours, theirs, t_max):
         m[f"{disc}_lateral_at_end"] = float(np.interp(t_max, tx, x))
         m[f"{disc}_lateral_at_end_ours"] = float(np.interp(t_max, *ours[disc]["x"]))
     tv, v = theirs["trailing"]["v"]
-    m["trailing_peak_speed"] = float(np.max(-v[tv <= t_max]))
+    m["trailing_peak_speed"] = float(np.max(-v[tv <= min(t_max, kiss_time(theirs))]))
     ot, ov = ours["trailing"]["v"]
-    m["trailing_peak_speed_ours"] = float(np.max(-ov[ot <= t_max]))
+    end = t_max if t_contact is None else min(t_max, t_contact)
+    m["trailing_peak_speed_ours"] = float(np.max(-ov[ot <= end]))
     m["crossing_time"] = crossing_time(*theirs["trailing"]["y"], *theirs["leading"]["y"])
     m["crossing_time_ours"] = crossing_time(*ours["trailing"]["y"], *ours["leading"]["y"])
     return m
@@ -223,7 +244,7 @@ def section_and_metrics():
                  "other runs, so they are upper bounds.",
              ]), "",
              "| run | particles | steps | wall s | vs | y dev leading max / rms | y dev trailing "
-             "max / rms | trailing peak fall speed (theirs) | closest approach t (their kiss) | "
+             "max / rms | trailing peak fall speed (theirs) | first contact t (their kiss) | "
              "crossing t (theirs) | lateral leading / trailing at the end (theirs) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     metrics, wall = [], 0.0
@@ -238,7 +259,7 @@ def section_and_metrics():
                 f"{info['stopped'].split(';')[0]})"
                 if info.get("stopped") else "")
         for who, cur in refs.items():
-            m = compare(ours, cur, t_max)
+            m = compare(ours, cur, t_max, first_contact_time(info, d))
             ct = m["crossing_time"]
             cto = m["crossing_time_ours"]
             lines.append(
@@ -247,7 +268,7 @@ def section_and_metrics():
                 f"{m['leading_y_max_dev']:.3f} / {m['leading_y_rms_dev']:.3f} | "
                 f"{m['trailing_y_max_dev']:.3f} / {m['trailing_y_rms_dev']:.3f} | "
                 f"{m['trailing_peak_speed_ours']:.3f} ({m['trailing_peak_speed']:.3f}) | "
-                f"{info['t_min_gap']:.2f} ({kiss_time(cur):.2f}) | "
+                f"{fmt_time(first_contact_time(info, d))} ({kiss_time(cur):.2f}) | "
                 f"{'-' if cto is None else f'{cto:.2f}'} ({'-' if ct is None else f'{ct:.2f}'}) | "
                 f"{m['leading_lateral_at_end_ours']:.2f} / {m['trailing_lateral_at_end_ours']:.2f} "
                 f"({m['leading_lateral_at_end']:.2f} / {m['trailing_lateral_at_end']:.2f}) |")
@@ -260,21 +281,22 @@ def section_and_metrics():
             metrics.append(summary.relative_error(
                 f"dkt trailing disc peak fall speed vs {who} ({at})", m["trailing_peak_speed_ours"],
                 m["trailing_peak_speed"], src, **common))
-            metrics.append(summary.relative_error(
-                f"dkt time of closest approach vs {who}'s kiss ({at})", info["t_min_gap"],
-                kiss_time(cur), src, **common))
+            if first_contact_time(info, d) is not None:
+                metrics.append(summary.relative_error(
+                    f"dkt time of first contact (gap < 2 dp) vs {who}'s kiss ({at})",
+                    first_contact_time(info, d), kiss_time(cur), src, **common))
             if ct is not None and cto is not None:
                 metrics.append(summary.relative_error(
                     f"dkt crossing time (trailing below leading) vs {who} ({at})", cto, ct, src,
                     **common))
     preset = [(i, d) for i, d in rs if i.get("x_offset", 0.008) == 0.008
-              and i.get("scheme", "midpoint") == "midpoint"]
+              and i.get("scheme", "midpoint") == "midpoint" and not before_fix(i)]
     uh, ko = refs["Uhlmann 2005"], refs["Koblitz et al. 2017"]
     if preset:
         res = " / ".join(f"{i['resolution']:g}" for i, _ in preset)
-        cmp = [compare(our_curves(d), uh, T_END_REF) for _, d in preset]
+        cmp = [compare(our_curves(d), uh, T_END_REF, first_contact_time(i, d)) for i, d in preset]
         peaks = " / ".join(f"{c['trailing_peak_speed_ours']:.3f}" for c in cmp)
-        kisses = " / ".join(f"{i['t_min_gap']:.2f}" for i, _ in preset)
+        kisses = " / ".join(fmt_time(first_contact_time(i, d)) for i, d in preset)
         cu = compare(our_curves(preset[0][1]), uh, T_END_REF)
         ck = compare(our_curves(preset[0][1]), ko, T_END_REF)
         crossings = " / ".join("none by the end" if c["crossing_time_ours"] is None
@@ -292,7 +314,7 @@ def section_and_metrics():
             f"{ck['trailing_peak_speed']:.3f}",
             "(the two references differ by "
             f"{100 * abs(ck['trailing_peak_speed'] / cu['trailing_peak_speed'] - 1):.0f} % here);",
-            f"the closest approach comes at t = {kisses} against their kisses at",
+            f"the first contact (gap below 2 dp) comes at t = {kisses} against their kisses at",
             f"{kiss_time(uh):.2f} and {kiss_time(ko):.2f} (the leading disc's steepest speed-up),",
             approach_sentence(preset, kiss_time(uh)), "After the kiss the",
             "paths part: the trailing disc passes below the leading one at t =",
@@ -303,11 +325,8 @@ def section_and_metrics():
             "ours swing less far." if all(c["leading_lateral_at_end_ours"]
                                           < cu["leading_lateral_at_end"] for c in cmp)
             else "ours swing less far at some resolutions.",
-            "The run with no offset (both discs on the",
-            "centreline) stays in line longer and tumbles later still: the small offset, not the",
-            "particle lattice alone, sets when our pair leaves the line.",
             finest_sentence(preset),
-        ])]
+        ]), "", FIX_NOTE]
     lines += ["", "Figure: `uhlmann_comparison.png` (y, v and |x - 4| of both discs; lines ours "
               "with the default scheme at the preset offset, markers theirs).", ""]
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
