@@ -102,9 +102,9 @@ class State(eqx.Module):
     t: time; step: count;
     body_x, body_u: (B, d) reference point (initial volume-weighted centroid, moved rigidly) and
     its velocity, for each body (eqs 9-10 are taken about the centre of the current weights and
-    moved to it: jsph.rigid.rigid_body_velocities); body_theta: orientation, the rotation angle (B,) in 2-D, a unit
-    quaternion (w, x, y, z) (B, 4) in 3-D (the rotation since t = 0); body_omega: angular
-    velocity, (B,) in 2-D, (B, 3) in 3-D;
+    moved to it: jsph.rigid.rigid_body_velocities); body_theta: orientation, the rotation angle
+    (B,) in 2-D, a unit quaternion (w, x, y, z) (B, 4) in 3-D (the rotation since t = 0);
+    body_omega: angular velocity, (B,) in 2-D, (B, 3) in 3-D;
     a_contact: the largest body acceleration of the contact forces (eq 27 between bodies and the
     body-wall contact) in the last step, for the contact limit of eq (18) in the next.
     """
