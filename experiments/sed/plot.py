@@ -11,13 +11,23 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from run import TABLE4  # noqa: E402
+from run import RIGID_FIX, TABLE4, code_label  # noqa: E402
 from xia import section_and_metrics as xia_section  # noqa: E402
 
 from jsph import summary  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
+FIX_NOTE = " ".join([
+    f"'code' names the commit that made a run; 'before {RIGID_FIX}' marks a run made before the",
+    "rigid-body fix of that commit (eqs 9-10 taken about the carried reference point instead of",
+    "the centre of the current weights 1/psi, which added M_s (c - ref) x u_t to the body's",
+    "angular momentum every step; README, 'Centre of the rigid reduction'). The D = 1.1 run at",
+    "50 across was repeated with the fix from the same start: Re_t moved by 0.1 % (13.398 to",
+    "13.412) but the late path changed, from 0.32 A off the centreline (angle +0.071 rad) to",
+    "0.07 A off it (angle -0.042 rad), where Xia et al. are centred; its velocity changed by",
+    "0.15 % over the last 15 % of the run (0.22 % before). The 34-across runs predate the fix.",
+])
 
 
 def main():
@@ -34,17 +44,18 @@ def main():
              "float64 on the 2-core CPU. Re_t = Rep |u_t| a with a = sqrt(2) "
              "(full major axis), u_t the mean over the last 15 % of the run. Reproduce: "
              "`python experiments/sed/run.py --res 34` then `python experiments/sed/plot.py`.", "",
-             "| scheme | D | particles across W | a/dp | particles | Re_t ours | paper | Xia et al. "
-             "2009 | Suzuki & Inamuro | diff vs paper | diff vs Xia | final x / W | final theta (rad) "
+             "| scheme | code | D | particles across W | a/dp | particles | Re_t ours | paper "
+             "| Xia et al. 2009 | Suzuki & Inamuro | diff vs paper | diff vs Xia | final x / W | final theta (rad) "
              "| u_late_change | t_end | wall s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     metrics = []
     for info, _ in rs:
         ref = TABLE4[info["D"]]
         diff = (info["Re_t"] - ref["paper"]) / ref["paper"]
         W = 4 * np.sqrt(2.0)
         dx = (info["Re_t"] - ref["Xia et al. 2009"]) / ref["Xia et al. 2009"]
-        lines.append(f"| {info['scheme']} | {info['D']:g} | {info['resolution']:g} | "
+        lines.append(f"| {info['scheme']} | {code_label(info)} | {info['D']:g} | "
+                     f"{info['resolution']:g} | "
                      f"{info['a_over_dp']:.1f} | "
                      f"{info['n_particles']} | {info['Re_t']:.3f} | {ref['paper']} | "
                      f"{ref['Xia et al. 2009']} | {ref['Suzuki & Inamuro']} | {100 * diff:+.1f} % | "
@@ -54,9 +65,10 @@ def main():
         common = dict(resolution={"a_over_dp": info["a_over_dp"],
                                   "particles_across_W": info["resolution"]},
                       n_particles=info["n_particles"], D=info["D"], t_end=info["t_end"],
-                      scheme=info["scheme"],
+                      scheme=info["scheme"], code=code_label(info),
                       u_late_change=info["u_late_change"])
-        tag = f"D={info['D']:g}, {info['scheme']}, {info['resolution']:g} across"
+        tag = (f"D={info['D']:g}, {info['scheme']}, {info['resolution']:g} across, "
+               f"{code_label(info)}")
         metrics.append(summary.relative_error(f"Re_t ({tag}) against the paper",
                                               info["Re_t"], ref["paper"], "paper Table 4",
                                               **common))
@@ -69,7 +81,7 @@ def main():
             "(a terminal velocity)",
             info["u_late_change"], bool(info["u_late_change"] < 2e-3), **common))
     lines += ["", "The velocity is still changing at the end of a run by the fraction given as "
-              "`u_late_change` in results/*.json.", "",
+              "`u_late_change` in results/*.json.", "", FIX_NOTE, "",
               "Figures: `sed_paths.png` (x(y), theta(y), u_y(t))."]
     xia_lines, xia_metrics = xia_section()
     lines += xia_lines
@@ -77,7 +89,8 @@ def main():
     if rs:
         fig, ax = plt.subplots(1, 3, figsize=(13, 4.5))
         for info, d in rs:
-            lab = f"D = {info['D']:g}, {info['scheme']}"
+            lab = (f"D = {info['D']:g}, {info['scheme']}, {info['resolution']:g} across, "
+                   f"{code_label(info)}")
             ax[0].plot(d[:, 1], d[:, 2], label=lab)
             ax[1].plot(d[:, 4], d[:, 2], label=lab)
             ax[2].plot(d[:, 0], d[:, 3], label=lab)

@@ -18,6 +18,7 @@ import json
 import os
 
 import numpy as np
+from run import code_label
 
 from jsph import reference_data as ref
 from jsph import summary
@@ -28,6 +29,9 @@ A = np.sqrt(2.0)  # full major axis in l_c
 W = 4.0 * A
 A_CM, G_CMS2 = 0.1, 981.0
 L_C_CM = A_CM / np.sqrt(2.0)
+# a run "ends centred" when its lateral offset at our largest distance fallen is within this
+# many A of the centreline (theirs stays within 0.07 A of it from s = 10 A on)
+CENTRED = 0.1
 
 
 def xia_curves():
@@ -109,14 +113,16 @@ def section_and_metrics():
         firsts.append(m)
         (sx, fx), (sxo, fxo) = m["x_first_min"], m["x_first_min_ours"]
         (st, ft), (sto, fto) = m["theta_first_min"], m["theta_first_min_ours"]
-        lines.append(f"| {info['scheme']}, {info['resolution']:g} across | {info['n_particles']} |"
+        lines.append(f"| {info['scheme']}, {info['resolution']:g} across, {code_label(info)} | "
+                     f"{info['n_particles']} |"
                      f" {info['a_over_dp']:.1f} | {sxo:.2f}, {fxo:+.3f} ({sx:.2f}, {fx:+.3f}) | "
                      f"{sto:.2f}, {fto:+.3f} ({st:.2f}, {ft:+.3f}) | {m['s_end']:.1f}, "
                      f"{m['offset_at_s_end_ours']:+.3f} ({m['offset_at_s_end']:+.3f}) |")
         common = dict(resolution={"a_over_dp": info["a_over_dp"],
                                   "particles_across_W": info["resolution"]},
-                      n_particles=info["n_particles"], D=info["D"], scheme=info["scheme"])
-        tag = f"D=1.1, {info['scheme']}, {info['resolution']:g} across"
+                      n_particles=info["n_particles"], D=info["D"], scheme=info["scheme"],
+                      code=code_label(info))
+        tag = f"D=1.1, {info['scheme']}, {info['resolution']:g} across, {code_label(info)}"
         metrics.append(summary.relative_error(
             f"first lateral excursion / A ({tag}) against Xia et al. 2009", fxo, fx,
             ref.XIA2009_SOURCE, **common))
@@ -128,8 +134,13 @@ def section_and_metrics():
             abs(m["offset_at_s_end_ours"] - m["offset_at_s_end"]), "A (full major axis)",
             ref.XIA2009_SOURCE, **common))
     late = np.abs(xia["x"][1][xia["x"][0] >= 10.0])
-    ends_txt = ", ".join(f"{e:+.2f} A at a/dp {i['a_over_dp']:.1f} ({i['scheme']})"
-                         for e, (i, _) in zip(ends, rs))
+    centred = [(e, i) for e, (i, _) in zip(ends, rs) if abs(e) <= CENTRED]
+    off = [(e, i) for e, (i, _) in zip(ends, rs) if abs(e) > CENTRED]
+
+    def listing(items):
+        return ", ".join(f"{e:+.2f} A at a/dp {i['a_over_dp']:.1f} ({i['scheme']}, "
+                         f"{code_label(i)})" for e, i in items)
+
     finest = max(i["a_over_dp"] for i, _ in rs)
     lines += ["", " ".join([
         "The first glide to the left and the angle's first undershoot come within",
@@ -141,20 +152,21 @@ def section_and_metrics():
         f"{-firsts[0]['x_first_min'][1]:.2f}) and",
         f"{min(f['theta_first_min_ours'][1] for f in firsts):+.3f} to",
         f"{max(f['theta_first_min_ours'][1] for f in firsts):+.3f} pi (theirs",
-        f"{firsts[0]['theta_first_min'][1]:+.3f}). Afterwards the paths part: theirs returns to",
-        "the",
-        f"centreline (within {late.max():.2f} A of it from s = 10 A on, angle towards 0); ours",
-        f"end {ends_txt} off it, on either side and not returning, where theirs is centred. The",
-        f"finest run (a/dp {finest:.1f}) is at about half the paper's 25; whether the late path",
-        "converges towards theirs with resolution is not known yet.",
-    ])]
+        f"{firsts[0]['theta_first_min'][1]:+.3f}). Theirs then returns to the centreline",
+        f"(within {late.max():.2f} A of it from s = 10 A on, angle towards 0).",
+        (f"Ours end within {CENTRED} A of it, centred like theirs, at {listing(centred)}."
+         if centred else ""),
+        (f"{'The others' if centred else 'Ours'} stay off it, at {listing(off)} at the end, on "
+         "either side." if off else ""),
+        f"The finest run (a/dp {finest:.1f}) is at about half the paper's 25.",
+    ]).replace("  ", " ")]
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
     ax[0].plot(*xia["x"], "ko", ms=3.5, mfc="none", label="Xia et al. 2009")
     ax[1].plot(*xia["theta"], "ko", ms=3.5, mfc="none", label="Xia et al. 2009")
     ax[2].plot(*xia["v"], "ko", ms=3.5, mfc="none", label="Xia et al. 2009")
     for info, d in rs:
         ours = our_curves(d)
-        lab = f"jsph {info['scheme']}, {info['resolution']:g} across"
+        lab = f"jsph {info['scheme']}, {info['resolution']:g} across, {code_label(info)}"
         for k, key in enumerate(("x", "theta", "v")):
             ax[k].plot(*ours[key], lw=1.2, label=lab)
     ax[0].set(xlabel="distance fallen s / A", ylabel="(x - W/2) / A")
