@@ -31,8 +31,8 @@ RUN_NOTES = {
          "747 s beside a test run): the upper disc stays in line behind the lower one (its x "
          "from 5.01 to 4.99 by t = 24, the lower disc's from 5.00 to 4.98; "
          "results/ddd1_res8_cr4_midpoint.csv), first contact (gap below 2 dp) at t = 24.6, "
-         "closest at t = 28.09 (0.38 dp, 0.048 d), and the pair tumble, as at d/dp 6 and 11 "
-         "(0.096 d at t = 26.7 and 0.036 d at t = 29.1, both made before the fix). Before the "
+         "closest at t = 28.09 (0.38 dp, 0.048 d), and the pair tumble, as at d/dp 6 with the "
+         "fix (0.081 d at t = 26.59) and at d/dp 11 before it (0.036 d at t = 29.1). Before the "
          "fix the d/dp 8 run was the odd one out (results at 90fc494): as the upper disc entered"
          " the lower one's wake it drifted sideways (x from 5.01 to 4.62 by t = 24), to the left"
          " although the 0.02 d offset is to the right, and the pair tumbled from a wider "
@@ -56,7 +56,8 @@ RUN_NOTES = {
          'largest residual 9.999e-7). d/dp 6 rerun with the fix and the multigrid fix of '
          'd338683 (2026-12-20, 531 steps, 520 s beside one other run): every solve met cg_tol '
          '(largest 9.94e-7), the same minimum gap (0.0963441 d, to 1e-10) and the disc centres '
-         'within 0.016 d of the first run to t = 80. d/dp 11 rerun with both fixes (2026-12-20, '
+         'within 0.016 d of the first run to t = 80 (that run is replaced in results/ by the '
+         'rigid-body-fix rerun of 2026-12-21, described below). d/dp 11 rerun with both fixes (2026-12-20, '
          'jsph code as at bf671aa, 1947 steps, 4311 s on the 2 cores, shared with test runs '
          'for its first quarter hour, so not a speed figure): every one of the 1947 solves '
          'met cg_tol (largest '
@@ -67,6 +68,22 @@ RUN_NOTES = {
          'disc -0.175 / -0.208 against -0.176 / -0.205). The first d/dp 11 run\'s residuals '
          'above cg_tol thus did not change its approach and kiss; the numbers of that run are '
          'replaced by the rerun\'s in results/.'),
+    ],
+    "ddd1_res6_cr4_midpoint": [
+        "",
+        ("DDD1 at d/dp 6, rerun on 2026-12-21 with the rigid-body fix (jsph as at d42d99b; 576 "
+         "steps, 194 s on the 2 cores): closest at t = 26.59, 0.0813 d (0.49 dp), kissing and "
+         "tumbling, against 0.0963 d (0.58 dp) at t = 26.65 in 531 steps before the fix (results"
+         " at 217020a). With the fix the gap at the kiss shrinks from d/dp 6 to 8 by 0.49 to "
+         "0.38 dp (0.081 to 0.048 d)."),
+    ],
+    "ddd2_res6_cr64_midpoint": [
+        "",
+        ("DDD2 at d/dp 6, rerun on 2026-12-21 with the rigid-body fix (jsph as at d42d99b; 647 "
+         "steps, 504 s on the 2 cores beside the test suite): closest at t = 9.10, 0.0763 d "
+         "(0.46 dp), kissing and tumbling, against 0.0912 d (0.55 dp) at t = 9.18 in 565 steps "
+         "before the fix (results at 217020a). With the fix the gap at the kiss shrinks from "
+         "d/dp 6 to 8 by 0.46 to 0.32 dp (0.076 to 0.041 d)."),
     ],
     "ddd2_res8_cr64_midpoint": [
         "",
@@ -100,9 +117,10 @@ RUN_NOTES = {
     "ddd2_res6_cr64_midpoint_off0.04": [
         "",
         ("The offset ensembles side by side: at d/dp 6 the drafting, kissing and tumbling "
-         "hardly depend on the offset (offsets 0.005, 0.02, 0.04 d: closest approach at t = "
-         "8.96-9.18, 0.45-0.55 dp, every run kisses and tumbles; the 0.005 and 0.04 d runs of "
-         "2026-12-18 on the idle CPU, 264 and 213 s); at d/dp 8, before the rigid-body fix, the "
+         "hardly depend on the offset (offsets 0.005 and 0.04 d before the rigid-body fix, "
+         "0.02 d with it: closest approach at t = 8.96-9.10, 0.45-0.50 dp, every run kisses and"
+         " tumbles; the 0.005 and 0.04 d runs of 2026-12-18 on the idle CPU, 264 and 213 s; the"
+         " 0.02 d run before the fix: t = 9.18, 0.55 dp); at d/dp 8, before the rigid-body fix, the "
          "upper disc left the wake before it could kiss for either sign of the offset (the "
          "preset offset's rerun with the fix kisses at t = 9.53)."),
     ],
@@ -117,8 +135,8 @@ RUN_NOTES = {
          "within 0.14 d in the disc centres up to there (minimum gap 0.2771 against 0.2763 dp at"
          " t = 10.27; both runs predate the rigid-body fix). It behaves like d/dp 6: the disc "
          "stays in the wake (x = 4.02-4.06 to t = 10), kisses at t = 10.27 (0.28 dp, 0.025 d; "
-         "d/dp 6: t = 9.18, 0.55 dp) and the pair tumble, the line of centres past 45 degrees "
-         "from the vertical at t = 15.6 (d/dp 6: 14.6), but more slowly: it turns back from 57 "
+         "d/dp 6 before the fix: t = 9.18, 0.55 dp) and the pair tumble, the line of centres past 45 degrees "
+         "from the vertical at t = 15.6 (d/dp 6 before the fix: 14.6), but more slowly: it turns back from 57 "
          "degrees (t = 17) as the lower disc reaches the bottom wall (its centre about 0.5 d "
          "above it from t = 21; the case has no body-wall contact force), where at d/dp 6 the "
          "pair had turned past 90 degrees (t = 16.6) and swapped places before the bottom. At "

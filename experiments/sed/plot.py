@@ -30,6 +30,59 @@ FIX_NOTE = " ".join([
 ])
 
 
+def resolution_study(rs):
+    """RESULTS.md lines and metrics of the D = 1.1 runs made with the default scheme after the
+    rigid-body fix, one per resolution: Re_t, the final lateral offset (x - W/2) / A and angle,
+    and (with three resolutions) the observed order and the Richardson-extrapolated value of
+    each (``jsph.summary.richardson`` on the spacing A / a_dp = 1 / (a/dp); None where the three
+    values are not monotone)."""
+    runs = sorted([i for i, _ in rs if i["D"] == 1.1 and i["scheme"] == "midpoint"
+                   and i.get("jsph_commit")], key=lambda i: i["resolution"])
+    if not runs:
+        return [], []
+    W, A = 4 * np.sqrt(2.0), np.sqrt(2.0)
+    quantities = {"Re_t": lambda i: i["Re_t"],
+                  "final offset (x - W/2) / A": lambda i: (i["x_final"] - W / 2) / A,
+                  "final theta (rad)": lambda i: i["theta_final"]}
+    lines = ["", "## Resolution study with the rigid-body fix (D = 1.1, default scheme)", "",
+             "| particles across W | a/dp | particles | " + " | ".join(quantities) + " | t_end |"
+             " wall s |", "|---" * (5 + len(quantities)) + "|"]
+    for i in runs:
+        lines.append(f"| {i['resolution']:g} | {i['a_over_dp']:.1f} | {i['n_particles']} | "
+                     + " | ".join(f"{q(i):.4f}" for q in quantities.values())
+                     + f" | {i['t_end']:.0f} | {i['wall_seconds']:.0f} |")
+    metrics = []
+    if len(runs) < 3:
+        lines += ["", f"{len(runs)} resolution(s) so far: no observed order yet."]
+        return lines, metrics
+    last = runs[-3:]
+    h = [1.0 / i["a_over_dp"] for i in last]
+    common = dict(resolution={"a_over_dp": [i["a_over_dp"] for i in last],
+                              "particles_across_W": [i["resolution"] for i in last]},
+                  n_particles=last[-1]["n_particles"], D=1.1, scheme="midpoint")
+    lines.append("")
+    for name, q in quantities.items():
+        vals = [q(i) for i in last]
+        fit = summary.richardson(h, vals)
+        if fit is None:
+            lines.append(f"- {name}: {', '.join(f'{v:.4f}' for v in vals)} not monotone over "
+                         "the three resolutions: no order, no extrapolation.")
+            continue
+        lines.append(f"- {name}: observed order {fit['order']:.2f}, Richardson-extrapolated "
+                     f"{fit['extrapolated']:.4f}.")
+        metrics.append(summary.own_value(f"observed order of {name}, D = 1.1, default scheme",
+                                         fit["order"], "self-convergence", **common))
+        metrics.append(summary.own_value(
+            f"Richardson-extrapolated {name}, D = 1.1, default scheme", fit["extrapolated"],
+            "self-convergence", **common))
+        if name == "Re_t":
+            for who in ("paper", "Xia et al. 2009"):
+                metrics.append(summary.relative_error(
+                    f"extrapolated Re_t (D = 1.1, default scheme) against {who}",
+                    fit["extrapolated"], TABLE4[1.1][who], f"{who} (paper Table 4)", **common))
+    return lines, metrics
+
+
 def main():
     rs = []
     for p in sorted(glob.glob(os.path.join(RES, "D*_res*.json"))):
@@ -83,6 +136,9 @@ def main():
     lines += ["", "The velocity is still changing at the end of a run by the fraction given as "
               "`u_late_change` in results/*.json.", "", FIX_NOTE, "",
               "Figures: `sed_paths.png` (x(y), theta(y), u_y(t))."]
+    study_lines, study_metrics = resolution_study(rs)
+    lines += study_lines
+    metrics += study_metrics
     xia_lines, xia_metrics = xia_section()
     lines += xia_lines
     metrics += xia_metrics
