@@ -22,11 +22,13 @@ FIX_NOTE = " ".join([
     f"'code' names the commit that made a run; 'before {RIGID_FIX}' marks a run made before the",
     "rigid-body fix of that commit (eqs 9-10 taken about the carried reference point instead of",
     "the centre of the current weights 1/psi, which added M_s (c - ref) x u_t to the body's",
-    "angular momentum every step; README, 'Centre of the rigid reduction'). The D = 1.1 run at",
-    "50 across was repeated with the fix from the same start: Re_t moved by 0.1 % (13.398 to",
-    "13.412) but the late path changed, from 0.32 A off the centreline (angle +0.071 rad) to",
-    "0.07 A off it (angle -0.042 rad), where Xia et al. are centred; its velocity changed by",
-    "0.15 % over the last 15 % of the run (0.22 % before). The 34-across runs predate the fix.",
+    "angular momentum every step; README, 'Centre of the rigid reduction'). The D = 1.1 runs",
+    "of the default scheme at 34 and 50 across were repeated with the fix from the same start:",
+    "Re_t moved by -0.4 % and +0.1 % (13.960 to 13.910, 13.398 to 13.412), but the late path",
+    "changed, from 0.49 and 0.32 A off the centreline (angles -0.145 and +0.071 rad) to 0.08",
+    "and 0.07 A off it (angles -0.017 and -0.042 rad), where Xia et al. are centred; their",
+    "velocity changed by 0.09 % and 0.15 % over the last 15 % of the run (0.48 % and 0.22 %",
+    "before). The paper-scheme runs and the D = 1.01 runs predate the fix.",
 ])
 
 
