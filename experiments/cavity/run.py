@@ -149,7 +149,7 @@ def collect(res_dir):
         if tgt and r["scheme"] == "midpoint" and "ghia_max_dev_u" in r:
             v = max(r["ghia_max_dev_u"], r["ghia_max_dev_v"])
             metrics.append(summary.criterion(
-                f"issue target, Re {int(r['re'])}, {r['resolution']} across",
+                f"issue target, Re {int(r['re'])}, {r['resolution']} across, t {r['t_end']:.3g}",
                 f"largest centreline deviation from Ghia below {tgt} lid speeds", v,
                 bool(v < tgt), resolution={"particles_across": r["resolution"]},
                 n_particles=r["n_particles"], t=r["t_end"]))
