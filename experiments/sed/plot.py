@@ -28,7 +28,8 @@ FIX_NOTE = " ".join([
     "changed, from 0.49 and 0.32 A off the centreline (angles -0.145 and +0.071 rad) to 0.08",
     "and 0.07 A off it (angles -0.017 and -0.042 rad), where Xia et al. are centred; their",
     "velocity changed by 0.09 % and 0.15 % over the last 15 % of the run (0.48 % and 0.22 %",
-    "before). The paper-scheme runs and the D = 1.01 runs predate the fix.",
+    "before). The 70-across run was made with the fix only. The paper-scheme runs and the",
+    "D = 1.01 runs predate the fix.",
 ])
 
 
@@ -54,21 +55,30 @@ def resolution_study(rs):
                      + " | ".join(f"{q(i):.4f}" for q in quantities.values())
                      + f" | {i['t_end']:.0f} | {i['wall_seconds']:.0f} |")
     metrics = []
+    notes = ["", " ".join([
+        "The final offset and angle are the values at t_end, after the late oscillation of the",
+        "path has decayed (the velocity changes by less than 0.2 % over the last 15 %); an order",
+        "far from the scheme's (one to two) says the three values are not in the asymptotic",
+        "range, so its extrapolation is not a converged value."])]
     if len(runs) < 3:
         lines += ["", f"{len(runs)} resolution(s) so far: no observed order yet."]
         return lines, metrics
     last = runs[-3:]
     h = [1.0 / i["a_over_dp"] for i in last]
-    common = dict(resolution={"a_over_dp": [i["a_over_dp"] for i in last],
-                              "particles_across_W": [i["resolution"] for i in last]},
-                  n_particles=last[-1]["n_particles"], D=1.1, scheme="midpoint")
+    common = dict(resolution={"a_over_dp_finest": last[-1]["a_over_dp"],
+                              "particles_across_W_finest": last[-1]["resolution"]},
+                  n_particles=last[-1]["n_particles"], D=1.1, scheme="midpoint",
+                  a_over_dp_all=[i["a_over_dp"] for i in last],
+                  n_particles_all=[i["n_particles"] for i in last])
     lines.append("")
     for name, q in quantities.items():
         vals = [q(i) for i in last]
         fit = summary.richardson(h, vals)
         if fit is None:
-            lines.append(f"- {name}: {', '.join(f'{v:.4f}' for v in vals)} not monotone over "
-                         "the three resolutions: no order, no extrapolation.")
+            why = ("no order in [0.1, 8] fits their differences" if summary.monotone(vals)
+                   else "not monotone over the three resolutions")
+            lines.append(f"- {name}: {', '.join(f'{v:.4f}' for v in vals)}, {why}: no order, "
+                         "no extrapolation.")
             continue
         lines.append(f"- {name}: observed order {fit['order']:.2f}, Richardson-extrapolated "
                      f"{fit['extrapolated']:.4f}.")
@@ -82,7 +92,7 @@ def resolution_study(rs):
                 metrics.append(summary.relative_error(
                     f"extrapolated Re_t (D = 1.1, default scheme) against {who}",
                     fit["extrapolated"], TABLE4[1.1][who], f"{who} (paper Table 4)", **common))
-    return lines, metrics
+    return lines + notes, metrics
 
 
 def main():

@@ -158,7 +158,7 @@ def section_and_metrics():
          if centred else ""),
         (f"{'The others' if centred else 'Ours'} stay off it, at {listing(off)} at the end, on "
          "either side." if off else ""),
-        f"The finest run (a/dp {finest:.1f}) is at about half the paper's 25.",
+        f"The finest run (a/dp {finest:.1f}) is at {finest / 25:.0%} of the paper's a/dp 25.",
     ]).replace("  ", " ")]
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.2))
     ax[0].plot(*xia["x"], "ko", ms=3.5, mfc="none", label="Xia et al. 2009")
