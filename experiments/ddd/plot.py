@@ -126,23 +126,19 @@ RUN_NOTES = {
     ],
     "ddd2_res11_cr64_midpoint": [
         "",
-        ("DDD2 at d/dp 11 (26140 particles), run to t = 26 on 2026-12-20 at d338683 (the "
-         "multigrid fix for rows cut loose): 1153 steps, 2040 s wall on the 2 cores, shared from"
-         " its 30th step with the SDM run of that day (1.2-1.4 s per step alone at the start, "
-         "1.7-1.9 s shared, no slowdown near contact; every pressure solve met cg_tol = 1e-6, "
-         "the largest reported residual 9.99e-7). The first run (2026-12-18, before the fix) "
-         "stopped at t = 13.1 at about 10 s per step near contact; the rerun follows it to "
-         "within 0.14 d in the disc centres up to there (minimum gap 0.2771 against 0.2763 dp at"
-         " t = 10.27; both runs predate the rigid-body fix). It behaves like d/dp 6: the disc "
-         "stays in the wake (x = 4.02-4.06 to t = 10), kisses at t = 10.27 (0.28 dp, 0.025 d; "
-         "d/dp 6 before the fix: t = 9.18, 0.55 dp) and the pair tumble, the line of centres past 45 degrees "
-         "from the vertical at t = 15.6 (d/dp 6 before the fix: 14.6), but more slowly: it turns back from 57 "
-         "degrees (t = 17) as the lower disc reaches the bottom wall (its centre about 0.5 d "
-         "above it from t = 21; the case has no body-wall contact force), where at d/dp 6 the "
-         "pair had turned past 90 degrees (t = 16.6) and swapped places before the bottom. At "
-         "the bottom the upper disc comes down beside the lower one, which rolls along the wall "
-         "(x from 3.6 to 6.4 over t = 21-26). The d/dp 6 and 11 runs predate the fix and the "
-         "d/dp 8 run follows it, so no order or extrapolated value is taken from the three."),
+        ("DDD2 at d/dp 11 (26140 particles), rerun on 2026-12-21 with the rigid-body fix (jsph "
+         "as at d42d99b; 1150 steps, 736 s on the 2 cores, alone; every pressure solve met "
+         "cg_tol): the upper disc stays in the wake (x = 4.00-4.06 at t = 10), kisses at t = "
+         "10.30 (0.27 dp, 0.0250 d) and the pair tumble, the line of centres past 45 degrees "
+         "from the vertical at t = 15.9 (d/dp 6 / 8 with the fix: 18.5 / 17.8) and the upper "
+         "disc below the lower one from t = 21.1 (d/dp 6 / 8: 25.1 / 21.2). The run stopped "
+         "at t = 24.37, 1.6 time units before its t_end, when a fluid particle squeezed between"
+         " the lower disc and the bottom wall left the box (the DDD2 case has no body-wall "
+         "contact force; the runner kept the frames to t = 23.98 and the checkpoint of t = "
+         "20.81). The run before the fix (2026-12-20, d338683, 1153 steps to t = 26, 2040 s "
+         "shared) kissed at t = 10.27 (0.28 dp, 0.0252 d) and turned back from 57 degrees as "
+         "the lower disc reached the bottom: at d/dp 11 the fix changed the approach and kiss "
+         "by less than 1 % of the gap, where at d/dp 8 it changed the path."),
     ],
 }
 
@@ -265,6 +261,12 @@ def resolution_section(rs):
                               if r is None
                               else f": observed order {r['order']:.2f}, Richardson value "
                               f"{r['extrapolated']:.4g}."))
+                if key == "min_gap_over_d" and r is not None:
+                    out.append("")
+                    out.append("At one c_r for every d/dp the closest gap is set by the range "
+                               "of eq (27), 2h, which shrinks with dp: the gap in d has no "
+                               "resolution-independent limit but contact, so this order and "
+                               "value describe these runs, not a converged gap.")
     return out
 
 
