@@ -10,7 +10,8 @@ the gap is also the smallest so far), so the run to ``t-start`` is made once wit
 forward at the preset c_r and its minimum gap compared with the complete run of experiments/ddd
 (results/<case>_res<R>_cr<preset>.json).
 
-Usage: python experiments/ddd/calibrate_cr.py [ddd1|ddd2] [--res 6] [--target 1.0]
+Usage: python experiments/ddd/calibrate_cr.py [ddd1|ddd2] [--res 6] [--target 1.0] [--steps N]
+(the paper's DDD1 gap of Table 2, 0.0659 d, at d/dp 8: ddd1 --res 8 --target 0.5272 --steps 95)
 float64, CPU. Writes results/<case>_res<R>_cr_calibration.json.
 """
 
@@ -31,7 +32,8 @@ import numpy as np  # noqa: E402
 from jsph import io  # noqa: E402
 from jsph.calibrate import calibrate_repulsion, interbody_min_distance, min_gap_fn  # noqa: E402
 from jsph.cases import ddd  # noqa: E402
-from jsph.config import Numerics  # noqa: E402
+from jsph.config import Numerics, scheme_tag  # noqa: E402
+from jsph.provenance import git_info  # noqa: E402
 from jsph.runner import arrays_to_state, run_case  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -84,7 +86,8 @@ def main(argv=None):
     t0 = time.perf_counter()
     gap_preset = float(gap_fn(preset))
     wall_fwd = time.perf_counter() - t0
-    ref_path = os.path.join(RES, f"{a.case}_res{a.res:g}_cr{preset:g}.json")
+    # the complete run of run.py with the same (default) scheme at the preset c_r
+    ref_path = os.path.join(RES, f"{a.case}_res{a.res:g}_cr{preset:g}{scheme_tag('midpoint')}.json")
     ref = json.load(open(ref_path)) if os.path.exists(ref_path) else None
     print(f"window forward at the preset c_r = {preset:g}: min gap {gap_preset / dp:.4f} dp "
           f"(complete run: {ref['min_gap_over_dp'] if ref else 'n/a'}) in {wall_fwd:.1f} s "
@@ -100,7 +103,8 @@ def main(argv=None):
     gap_check = float(gap_fn(c_r))
     info = {
         "case": a.case, "resolution": a.res, "n_particles": case.n, "dp": dp,
-        "target_gap_over_dp": a.target, "c_r_preset": preset, "c_r_calibrated": c_r,
+        "target_gap_over_dp": a.target, "target_gap_over_d": a.target * dp,
+        "scheme": "midpoint", "c_r_preset": preset, "c_r_calibrated": c_r,
         "window": {"t_start": float(state.t), "step_start": int(state.step), "steps": n_win,
                    "gap_at_start_over_dp": float(gap_series[-1] / dp),
                    "interbody_min_distance_over_dp": dmin / dp, "two_h_over_dp": 2 * h / dp,
@@ -114,6 +118,7 @@ def main(argv=None):
         "wall_seconds": {"approach_run": wall_approach, "window_forward_incl_compile": wall_fwd,
                          "calibration": wall_cal},
         "precision": "float64", "device": "cpu (2 cores)",
+        "jsph_commit": git_info(os.path.dirname(os.path.dirname(HERE)))["commit"],
     }
     os.makedirs(RES, exist_ok=True)
     path = os.path.join(RES, f"{a.case}_res{a.res:g}_cr_calibration.json")

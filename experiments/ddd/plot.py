@@ -276,26 +276,35 @@ def calibration_section():
     if not cals:
         return []
     checks = "; ".join(
-        f"{c['case'].upper()} c_r = {c['c_r_preset']:g}: {c['check_preset']['window_min_gap_over_dp']:.8f}"
-        f" dp in the window, {c['check_preset']['complete_run_min_gap_over_dp']:.8f} dp in the "
-        "complete run" for c in cals)
+        f"{c['case'].upper()} d/dp {c['resolution']:g}, c_r = {c['c_r_preset']:g}: "
+        f"{c['check_preset']['window_min_gap_over_dp']:.8f} dp in the window, "
+        f"{c['check_preset']['complete_run_min_gap_over_dp']:.8f} dp in the complete run"
+        for c in cals if c["check_preset"].get("complete_run_min_gap_over_dp") is not None)
     out = ["## c_r calibrated by gradient (replaces the manual Table 2 sweep)", "",
            "`python experiments/ddd/calibrate_cr.py ddd1` (and `ddd2`): "
-           "`jsph.calibrate.calibrate_repulsion` finds c_r for a closest approach of exactly 1 dp by "
+           "`jsph.calibrate.calibrate_repulsion` finds c_r for a target closest approach (1 dp, "
+           "what the paper's Table 2 sweep chose by hand, at d/dp 6; the paper's own DDD1 gap of "
+           "Table 2, 0.0659 d, at d/dp 8 with the rigid-body fix) by "
            "Newton's method in log c_r, the slope d gap / d log c_r from forward-mode AD through "
            "every step of the window (CG solves, rigidity constraint, eq 27). Only the approach "
            "window is differentiated: the run to the window start is made once; there the solid "
            "particles of the two discs are farther apart than the colour support 2h of eq 27 and "
            "the gap is the smallest so far, so nothing before it depends on c_r. Check of that "
            f"claim, the window run forward at the preset c_r against the complete run: {checks}. "
-           "float64, 2-core CPU shared with 2-3 other jobs (wall times are upper bounds).", "",
-           "| case | d/dp | window start t (step), steps | closest particles at start / dp (2h / dp) "
-           "| Newton iterates: c_r (min gap / dp) | calibrated c_r | min gap / dp | wall s |",
-           "|---|---|---|---|---|---|---|---|"]
+           "float64, 2-core CPU (the d/dp 6 calibrations shared it with 2-3 other jobs, so their "
+           "wall times are upper bounds; the d/dp 8 one ran alone).", "",
+           "| case | d/dp | scheme, code | target gap / dp (/ d) | window start t (step), steps | "
+           "closest particles at start / dp (2h / dp) | Newton iterates: c_r (min gap / dp) | "
+           "calibrated c_r | min gap / dp | wall s |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for c in cals:
         w = c["window"]
         its = ", ".join(f"{e['c_r']:.4g} ({e['gap_over_dp']:.4f})" for e in c["newton"])
-        out.append(f"| {c['case'].upper()} | {c['resolution']:g} | {w['t_start']:.2f} "
+        made = (f"{c.get('scheme', 'paper')}, "
+                + (c["jsph_commit"][:7] if c.get("jsph_commit") else f"before {uhlmann.RIGID_FIX}"))
+        tgt = c.get("target_gap_over_d", c["target_gap_over_dp"] * c["dp"])
+        out.append(f"| {c['case'].upper()} | {c['resolution']:g} | {made} | "
+                   f"{c['target_gap_over_dp']:.4g} ({tgt:.4f}) | {w['t_start']:.2f} "
                    f"({w['step_start']}), {w['steps']} | {w['interbody_min_distance_over_dp']:.2f}"
                    f" ({w['two_h_over_dp']:.2f}) | {its} | **{c['c_r_calibrated']:.4g}** | "
                    f"{c['min_gap_over_dp_at_calibrated']:.5f} | "
@@ -307,6 +316,27 @@ def calibration_section():
             "first grows from 1.000 to 1.005 d). Complete runs at a calibrated c_r appear in the "
             "tables above (DDD2 c_r = 970: the complete run's minimum gap is 1.00 dp, and the discs "
             "kiss and tumble); the presets of `jsph.cases.ddd` stay c_r = 4 and 64.", ""]
+    return out
+
+
+def calibration_metrics():
+    """Summary metrics of the calibrations: the calibrated c_r (fitted) and whether the gap at it
+    meets its target to 0.1 % (a criterion; for the paper's DDD1 gap the target is Table 2's
+    0.0659 d)."""
+    out = []
+    for p in sorted(glob.glob(os.path.join(RES, "*_cr_calibration.json"))):
+        c = json.load(open(p))
+        tag = f"{c['case'].upper()} d/dp {c['resolution']:g}, target {c['target_gap_over_dp']:.4g} dp"
+        common = dict(resolution={"d_over_dp": c["resolution"]}, n_particles=c["n_particles"],
+                      scheme=c.get("scheme", "paper"),
+                      target_source=c.get("target_source", "1 dp, the paper's manual choice"))
+        out.append(summary.own_value(f"calibrated c_r ({tag})", c["c_r_calibrated"], "fitted",
+                                     **common))
+        miss = abs(c["min_gap_over_dp_at_calibrated"] / c["target_gap_over_dp"] - 1.0)
+        out.append(summary.criterion(
+            f"gap at the calibrated c_r meets its target ({tag})",
+            "|min gap / target - 1| below 1e-3 (the Newton tolerance)", miss, bool(miss < 1e-3),
+            **common))
     return out
 
 
@@ -450,6 +480,7 @@ def main():
     if dkt_lines:
         figures.append("`uhlmann_comparison.png` (against Uhlmann 2005 and Koblitz et al. 2017)")
     lines += calibration_section()
+    summ_metrics += calibration_metrics()
     lines += ["Figures: " + ", ".join(figures) + "."]
     with open(os.path.join(HERE, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
