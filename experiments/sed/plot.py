@@ -28,8 +28,9 @@ FIX_NOTE = " ".join([
     "changed, from 0.49 and 0.32 A off the centreline (angles -0.145 and +0.071 rad) to 0.08",
     "and 0.07 A off it (angles -0.017 and -0.042 rad), where Xia et al. are centred; their",
     "velocity changed by 0.09 % and 0.15 % over the last 15 % of the run (0.48 % and 0.22 %",
-    "before). The 70-across run was made with the fix only. The paper-scheme runs and the",
-    "D = 1.01 runs predate the fix.",
+    "before). The 70-across run was made with the fix only. D = 1.01 at 34 across, default",
+    "scheme, rerun with the fix: Re_t 2.468 to 2.355, still not terminal (0.62 % change over",
+    "the last 15 % of t = 300, 2.70 % before). The paper-scheme runs predate the fix.",
 ])
 
 
