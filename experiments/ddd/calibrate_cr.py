@@ -8,7 +8,7 @@ the solid particles of the two discs are farther apart than 2h, checked below at
 the gap is also the smallest so far), so the run to ``t-start`` is made once with run_case and only the
 ``--steps`` steps after it are differentiated. As a check of that claim the window is first run
 forward at the preset c_r and its minimum gap compared with the complete run of experiments/ddd
-(results/<case>_res<R>_cr<preset>.json).
+(results/<case>_res<R>_cr<preset>_midpoint.json, the default scheme).
 
 Usage: python experiments/ddd/calibrate_cr.py [ddd1|ddd2] [--res 6] [--target 1.0] [--steps N]
 (the paper's DDD1 gap of Table 2, 0.0659 d, at d/dp 8: ddd1 --res 8 --target 0.5272 --steps 95)
