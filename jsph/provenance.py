@@ -13,6 +13,17 @@ import socket
 import subprocess
 import sys
 
+# the rigid-body fix (eqs 9-10 about the centre of the current weights 1/psi, not the carried
+# reference point); experiment runs that recorded no jsph_commit were made before it
+RIGID_FIX = "665a1e1"
+
+
+def code_label(info) -> str:
+    """The solver revision of an experiment run (its JSON ``info``): the first 7 characters of
+    its ``jsph_commit``, or 'before 665a1e1' for a run that recorded none."""
+    commit = info.get("jsph_commit")
+    return commit[:7] if commit else f"before {RIGID_FIX}"
+
 
 def git_info(root, paths=("jsph",)):
     """Commit of the checkout at ``root`` and whether ``paths`` (the solver) have uncommitted

@@ -15,6 +15,7 @@ import uhlmann  # noqa: E402  (experiments/ddd/uhlmann.py, beside this script)
 
 from jsph import summary  # noqa: E402
 from jsph.cases.ddd import DEFAULTS  # noqa: E402
+from jsph.provenance import code_label  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
@@ -143,10 +144,7 @@ RUN_NOTES = {
 }
 
 
-def code(info):
-    """The solver revision of a run: its commit, or 'before 665a1e1' (the rigid-body fix) for a
-    run that recorded none."""
-    return f"before {uhlmann.RIGID_FIX}" if uhlmann.before_fix(info) else info["jsph_commit"][:7]
+code = code_label  # the solver revision of a run (jsph.provenance)
 
 
 def runs(name):
@@ -300,8 +298,7 @@ def calibration_section():
     for c in cals:
         w = c["window"]
         its = ", ".join(f"{e['c_r']:.4g} ({e['gap_over_dp']:.4f})" for e in c["newton"])
-        made = (f"{c.get('scheme', 'paper')}, "
-                + (c["jsph_commit"][:7] if c.get("jsph_commit") else f"before {uhlmann.RIGID_FIX}"))
+        made = f"{c.get('scheme', 'paper')}, {code_label(c)}"
         tgt = c.get("target_gap_over_d", c["target_gap_over_dp"] * c["dp"])
         out.append(f"| {c['case'].upper()} | {c['resolution']:g} | {made} | "
                    f"{c['target_gap_over_dp']:.4g} ({tgt:.4f}) | {w['t_start']:.2f} "

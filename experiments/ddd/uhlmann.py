@@ -21,8 +21,8 @@ import os
 
 import numpy as np
 
+from jsph import provenance, summary
 from jsph import reference_data as ref
-from jsph import summary
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RES = os.path.join(HERE, "results")
@@ -35,7 +35,7 @@ COLUMNS = {0: (1, 2, 4), 1: (5, 6, 8)}  # (x, y, v) columns of run.py's CSV per 
 T_END_REF = float(ref.UHLMANN2005_FALL_CM["trailing"][-1, 0] / T_C)  # 18.74: his figures end
 # the rigid-body fix of 665a1e1: eqs (9)-(10) about the centre of the current weights, not the
 # carried reference point; runs whose JSON names no jsph_commit were made before it
-RIGID_FIX = "665a1e1"
+RIGID_FIX = provenance.RIGID_FIX
 
 
 FIX_NOTE = " ".join([

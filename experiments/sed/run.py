@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 from jsph import io  # noqa: E402
 from jsph.cases import sed  # noqa: E402
 from jsph.config import SCHEMES, scheme_numerics, scheme_tag  # noqa: E402
-from jsph.provenance import git_info  # noqa: E402
+from jsph.provenance import RIGID_FIX, code_label, git_info  # noqa: E402, F401 (plot/xia import the first two from here)
 from jsph.runner import run_case  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -36,17 +36,6 @@ RUNS = os.path.join(HERE, "runs")
 TABLE4 = {1.01: {"paper": 2.15, "Xia et al. 2009": 2.08, "Suzuki & Inamuro": 1.92},
           1.1: {"paper": 13.5, "Xia et al. 2009": 12.9, "Suzuki & Inamuro": 12.6}}
 T_END = {1.01: 300.0, 1.1: 120.0}
-# the rigid-body fix (eqs 9-10 about the centre of the current weights 1/psi, not the carried
-# reference point); runs whose JSON names no jsph_commit were made before it
-RIGID_FIX = "665a1e1"
-
-
-def code_label(info) -> str:
-    """'before 665a1e1' for a run made before the rigid-body fix, else the commit that made it."""
-    commit = info.get("jsph_commit")
-    return commit[:7] if commit else f"before {RIGID_FIX}"
-
-
 def one(D, resolution, t_end=None, analyse_only=False, scheme="midpoint", resume=False):
     """One run into runs/<tag>; ``resume`` continues it from its last checkpoint, adding the wall
     time of the earlier invocations (kept in runs/<tag>/wall_seconds.txt)."""
