@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 import uhlmann  # noqa: E402  (experiments/ddd/uhlmann.py, beside this script)
 
 from jsph import summary  # noqa: E402
-from jsph.cases.ddd import DEFAULTS  # noqa: E402
+from jsph.cases.ddd import DEFAULTS, PRESETS  # noqa: E402
 from jsph.provenance import code_label  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -163,8 +163,92 @@ def runs(name):
 
 
 def preset_runs(rs):
-    """The runs with the preset offset of the upper disc (the offset ensemble aside)."""
-    return [(i, d) for i, d in rs if i["x_offset"] == PRESET_OFFSET]
+    """The runs with the preset offset of the upper disc and no body-wall contact force, as in
+    the paper (the offset ensemble and the contact runs aside)."""
+    return [(i, d) for i, d in rs if i["x_offset"] == PRESET_OFFSET and not contact(i)]
+
+
+def contact(info) -> bool:
+    """Whether a run had the body-wall contact force (c_w > 0; beyond the paper)."""
+    return bool(info.get("wall_repulsion", 0.0))
+
+
+def contact_section(name, rs):
+    """Lines on the runs with the body-wall contact force (``run.py --cw``), each against the
+    run without it of the same scheme, c_r, d/dp and offset: how far the discs came down and
+    whether the run completed."""
+    base = {(i["scheme"], i["repulsion"], i["resolution"], i["x_offset"]): (i, d)
+            for i, d in rs if not contact(i)}
+    rows = sorted(((i, d) for i, d in rs if contact(i)),
+                  key=lambda m: (m[0]["resolution"], m[0]["wall_repulsion"]))
+    if not rows:
+        return []
+    notes = []
+    out = ["", f"Body-wall contact ({name.upper()}; `run.py {name} --cw C`, beyond the paper, "
+           "which has no body-wall force): the same runs with the contact force of the eq-27 kind "
+           "against the walls (jsph.rigid.wall_contact_force, c_w = C). Lowest y - r: the "
+           "smallest height of either disc's surface above the bottom wall (negative: the disc "
+           "overlaps the wall).", "",
+           "| d/dp | c_r | c_w | particles | min gap / d | t(min gap) | lowest y - r (d) | "
+           "last t | stopped | lowest y - r without c_w (last t) | steps | wall s | code |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for i, d in rows:
+        low = float(np.min(d[:, [2, 6]])) - 0.5
+        b = base.get((i["scheme"], i["repulsion"], i["resolution"], i["x_offset"]))
+        without = (f"{float(np.min(b[1][:, [2, 6]])) - 0.5:.3f} ({b[0]['t_end']:.1f}"
+                   + (", stopped)" if b[0].get("stopped") else ")") if b else "not run")
+        out.append(f"| {i['resolution']:g} | {i['repulsion']:g} | {i['wall_repulsion']:g} | "
+                   f"{i['n_particles']} | {i['min_gap_over_d']:.4f} | {i['t_min_gap']:.2f} | "
+                   f"{low:.3f} | {i['t_end']:.1f} | {'yes' if i.get('stopped') else 'no'} | "
+                   f"{without} | {i['steps']} | {i['wall_seconds']:.0f} | {code(i)} |")
+        wall_gap = wall_distance(d, WIDTH[name])
+        near = np.flatnonzero(wall_gap < 2.0 / i["resolution"])
+        t_c = float(d[near[0], 0]) if near.size else float(d[-1, 0])
+        notes += ["", f"d/dp {i['resolution']:g}, c_w {i['wall_repulsion']:g}: a disc first "
+                  f"comes within 2 dp of a wall at t = {t_c:.2f}; the closest either disc's "
+                  "surface comes to a side wall is "
+                  f"{float(np.min(side_distance(d, WIDTH[name]))):.3f} d."]
+        if b is not None:
+            bd = b[1]
+            keep = d[:, 0] <= min(t_c, bd[-1, 0])
+            dy = max(float(np.max(np.abs(np.interp(d[keep, 0], bd[:, 0], bd[:, k]) - d[keep, k])))
+                     for k in (1, 2, 5, 6))
+            notes[-1] += (f" Up to then the disc centres lie within {dy:.2g} d of the run "
+                          f"without the force (code {code(b[0])}"
+                          + ("; another code version, so the difference is not the force's "
+                             "alone)." if code(b[0]) != code(i) else ")."))
+        if i.get("stopped"):
+            notes[-1] += f" The run ended early: {i['stopped'].split('; the last good')[0]}."
+    for (i, d), (j, e) in zip(rows, rows[1:]):  # consecutive c_w at one d/dp, one code
+        if i["resolution"] != j["resolution"] or code(i) != code(j):
+            continue
+        near = np.flatnonzero(np.minimum(wall_distance(d, WIDTH[name]),
+                                         np.interp(d[:, 0], e[:, 0], wall_distance(
+                                             e, WIDTH[name]))) < 2.0 / i["resolution"])
+        t_c = float(d[near[0], 0]) if near.size else float(d[-1, 0])
+        keep = d[:, 0] <= t_c
+        dx = max(float(np.max(np.abs(np.interp(d[keep, 0], e[:, 0], e[:, k]) - d[keep, k])))
+                 for k in (1, 2, 5, 6))
+        notes += ["", f"c_w {i['wall_repulsion']:g} against {j['wall_repulsion']:g} (d/dp "
+                  f"{i['resolution']:g}, one code version): the disc centres agree to {dx:.2g} d "
+                  f"up to t = {t_c:.2f}, where a disc first comes within 2 dp of a wall in "
+                  "either run."]
+    return out + notes
+
+
+WIDTH = {name: p["width"] for name, p in PRESETS.items()}  # the box widths, in d
+
+
+def side_distance(d, width):
+    """Smallest distance of either disc's surface (radius 0.5) from the side walls x = 0 and
+    x = ``width``, per CSV row of a run."""
+    x = d[:, [1, 5]]
+    return np.min(np.minimum(x - 0.5, width - x - 0.5), axis=1)
+
+
+def wall_distance(d, width):
+    """Smallest distance of either disc's surface from any of the side and bottom walls."""
+    return np.minimum(side_distance(d, width), np.min(d[:, [2, 6]], axis=1) - 0.5)
 
 
 def offset_groups(rs):
@@ -392,7 +476,8 @@ def main():
                           f"{'yes' if old['kissing'] else 'no'}, "
                           f"{'yes' if old['tumbling'] else 'no'})."]
         lines += resolution_section(rs)
-        lines += offset_section(every)
+        lines += offset_section([(i, d) for i, d in every if not contact(i)])
+        lines += contact_section(name, every)
         for tag, note in RUN_NOTES.items():
             if any(i["tag"] == tag for i, _ in every):
                 lines += note
@@ -468,7 +553,7 @@ def main():
                                                                   chosen["tumbling"]),
             bool(chosen["kissing"] and chosen["tumbling"]), **common))
         summ_wall += sum(i["wall_seconds"] for i, _ in every)
-        if offset_figure(name, every):
+        if offset_figure(name, [(i, d) for i, d in every if not contact(i)]):
             figures.append(f"`{name}_offsets.png` (gap against t per offset)")
     dkt_lines, dkt_metrics, dkt_wall = uhlmann.section_and_metrics()
     lines += dkt_lines

@@ -2,7 +2,7 @@
 3.2, Figs. 4-6, Table 2).
 
 Usage: python experiments/ddd/run.py [ddd1|ddd2|uhlmann|all] [--res R] [--cr 0.1,0.5,2]
-       [--offset 0.02] [--resume]
+       [--offset 0.02] [--cw 0] [--resume]
        ("uhlmann": DDD2's box, discs and Rep with Uhlmann's 2005 start, discs at y = 18 and 20,
        upper disc 0.008 d right of the lower one; compared with his and Koblitz et al.'s 2017
        trajectories by uhlmann.py, which plot.py calls)
@@ -48,21 +48,23 @@ BUILDERS = {"ddd1": ddd.build_ddd1, "ddd2": ddd.build_ddd2,
 
 
 def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
-        resume=False, offset=None):
+        resume=False, offset=None, cw=0.0):
     """One run into runs/<tag>; ``resume`` continues it from its last checkpoint (the wall time
     of the earlier invocations, kept in runs/<tag>/wall_seconds.txt, is added). ``offset``: the
     upper disc's horizontal offset in d (None: the preset, 0.02, or 0.008 for "uhlmann", left out
-    of the tag)."""
+    of the tag). ``cw``: c_w of the body-wall contact force (0: none, as in the paper; tag
+    suffix _cw<c_w> otherwise)."""
     if offset is None:
         offset = UHLMANN["x_offset"] if name == "uhlmann" else ddd.DEFAULTS["x_offset"]
     preset = UHLMANN["x_offset"] if name == "uhlmann" else ddd.DEFAULTS["x_offset"]
     off = "" if offset == preset else f"_off{offset:g}"
-    tag = f"{name}_res{resolution:g}_cr{cr:g}{scheme_tag(scheme)}{off}"
+    tag = (f"{name}_res{resolution:g}_cr{cr:g}{scheme_tag(scheme)}{off}"
+           + (f"_cw{cw:g}" if cw else ""))
     num = scheme_numerics(scheme)
     build = BUILDERS[name]
     t_end = T_END[name] if t_end is None else t_end
     case = build(resolution=resolution, repulsion=cr, numerics=num, t_end=t_end,
-                 x_offset=offset)
+                 x_offset=offset, wall_repulsion=cw)
     out = os.path.join(RUNS, tag)
     wall_file = os.path.join(out, "wall_seconds.txt")
     recorded = float(open(wall_file).read()) if os.path.exists(wall_file) else None
@@ -101,6 +103,7 @@ def one(name, resolution, cr, t_end=None, analyse_only=False, scheme="midpoint",
     # vertical (the pair falls side by side or the upper disc overtakes)
     tumbled = bool(np.any(np.abs(x[k:, 1] - x[k:, 0]) > np.abs(y[k:, 1] - y[k:, 0])))
     info = {"tag": tag, "case": name, "resolution": resolution, "repulsion": cr,
+            "wall_repulsion": cw,
             "scheme": scheme, "x_offset": offset, "n_particles": case.n, "steps": int(len(t)),
             "t_end": float(t[-1]),
             "wall_seconds": wall, "min_gap_over_d": float(gap[k]),
@@ -141,13 +144,15 @@ def main(argv=None):
                         " uhlmann 0.008)")
     p.add_argument("--scheme", default="midpoint", choices=SCHEMES,
                    help="midpoint: the default Numerics; paper: jsph.config.paper_numerics")
+    p.add_argument("--cw", type=float, default=0.0,
+                   help="c_w of the body-wall contact force (0: none, the paper)")
     a = p.parse_args(argv)
     crs = [float(c) for c in a.cr.split(",")]
     for name in (("ddd1", "ddd2") if a.what == "all" else (a.what,)):
         for cr in crs:
             offsets = [None] if a.offset is None else [float(o) for o in a.offset.split(",")]
             for off in offsets:
-                one(name, a.res, cr, a.t_end, a.analyse_only, a.scheme, a.resume, off)
+                one(name, a.res, cr, a.t_end, a.analyse_only, a.scheme, a.resume, off, a.cw)
 
 
 if __name__ == "__main__":

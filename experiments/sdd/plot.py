@@ -33,8 +33,19 @@ def load(tag, where=RES):
     return info, data
 
 
+IMPLICIT_18_3EABDA7 = "res18_whm_V100_implicit_3eabda7"  # the 1550 s run of 2026-12-21
 RERUN_18 = "res18_whm_V100_implicit_3a01b14"  # a timing rerun of the d/dp 18 implicit run
 RERUN_18_BOUNDED = "res18_whm_V100_implicit_b76190e"  # the same with the shift bounded
+# earlier complete runs of the d/dp 18 implicit case, newest first (results/<tag><suffix>.*)
+IMPLICIT_HISTORY = ("_b76190e", "_3eabda7", "_b26d4f4", "_jacobi_e78574f")
+EXPLICIT_18_BEFORE = "res18_whm_V100_c4463c3"  # the paper scheme at d/dp 18 before 665a1e1
+# when and beside what the d/dp 18 runs were made, by commit (their wall times depend on it)
+RUN_CONDITIONS = {
+    "c4463c3": " (2026-12-21; the machine otherwise idle but for 3 min of test files near the "
+               "start, with hypervisor steal time of up to a third of the CPU at times, so an "
+               "upper bound)",
+    "64bbd9b": " (2026-12-22; the 2 cores otherwise idle)",
+}
 # what the stopped rerun was traced to (2026-12-22, probes to t = 5 in worktrees of each commit)
 RERUN_18_NOTE = (
     "Traced: the same run passes t = 5 at 72952ae and stops at the same step at 665a1e1 (the "
@@ -47,10 +58,11 @@ RERUN_18_NOTE = (
     "the code now bounds it there (below). The 1550 s run predates 665a1e1.")
 
 
-def rerun_sentence(base_tag, rerun_tag, when, what):
+def rerun_sentence(base_tag, rerun_tag, when, what, base_note=""):
     """A sentence on a rerun of results/<base_tag> kept as results/<rerun_tag>: its wall time and
-    steps against the base run's, and the largest differences of the two trajectories (y, u_y;
-    the rerun interpolated to the base run's times); '' when either is missing."""
+    steps against the base run's (``base_note`` says which run that is), and the largest
+    differences of the two trajectories (y, u_y; the rerun interpolated to the base run's
+    times); '' when either is missing."""
     base, bd = load(base_tag)
     new, nd = load(rerun_tag)
     if base is None or new is None:
@@ -61,16 +73,34 @@ def rerun_sentence(base_tag, rerun_tag, when, what):
                 f"{new['stopped'].split('; the last good')[0]}.")
     if "uy30" not in new:
         return ""
+    dy, du = trajectory_difference(base_tag, rerun_tag)
+    return (f" Rerun on {when} at {new['commit']} ({what}; results/{rerun_tag}.*): "
+            f"**{new['wall_seconds']:.0f} s**, {new['steps']} steps, against "
+            f"{base['wall_seconds']:.0f} s and {base['steps']} steps{base_note} "
+            f"({base['wall_seconds'] / new['wall_seconds']:.2f}x); "
+            + ("the trajectories are identical to the 8 digits the CSV files keep"
+               if dy == 0.0 and du == 0.0 else
+               f"the trajectories agree to {dy:.1e} in y and {du:.1e} in u_y")
+            + f", y(30) {new['y30']:.4f} and u_y(30) {new['uy30']:.5f}.")
+
+
+def trajectory_difference(base_tag, other_tag):
+    """Largest |y| and |u_y| differences of run results/<other_tag> from results/<base_tag>,
+    the other interpolated to the base run's times (over the times both cover)."""
+    _, bd = load(base_tag)
+    _, nd = load(other_tag)
     t = bd[:, 0]
     keep = t <= min(t[-1], nd[-1, 0])
     dy = np.max(np.abs(np.interp(t[keep], nd[:, 0], nd[:, 2]) - bd[keep, 2]))
     du = np.max(np.abs(np.interp(t[keep], nd[:, 0], nd[:, 3]) - bd[keep, 3]))
-    return (f" Rerun on {when} at {new['commit']} ({what}; results/{rerun_tag}.*): "
-            f"**{new['wall_seconds']:.0f} s**, {new['steps']} steps, against "
-            f"{base['wall_seconds']:.0f} s and {base['steps']} steps "
-            f"({base['wall_seconds'] / new['wall_seconds']:.2f}x); the trajectories agree to "
-            f"{dy:.1e} in y and {du:.1e} in u_y, y(30) {new['y30']:.4f} and u_y(30) "
-            f"{new['uy30']:.5f}.")
+    return float(dy), float(du)
+
+
+def fastest_complete(tags):
+    """The tag of the fastest run to t = 30 among results/<tag> (the first tag if none is)."""
+    done = [(load(t)[0], t) for t in tags]
+    done = [(r["wall_seconds"], t) for r, t in done if r is not None and "uy30" in r]
+    return min(done)[1] if done else tags[0]
 
 
 def target_sentence(tag):
@@ -79,9 +109,10 @@ def target_sentence(tag):
     if run is None or "uy30" not in run:
         return "Issue 15's target for the faster scheme at d/dp 18 is 15 min (900 s): not met."
     verdict = "met" if run["wall_seconds"] < 900.0 else "not met"
+    kind = "implicit" if run.get("viscous_time") == "implicit" else "explicit"
     return (f"Issue 15's target for the faster scheme at d/dp 18, 15 min (900 s): {verdict} by "
-            f"the run at {run['commit']} ({run['wall_seconds']:.0f} s, checkpoints and frames "
-            "included).")
+            f"the {kind} run at {run['commit']} ({run['wall_seconds']:.0f} s, checkpoints and "
+            "frames included).")
 
 
 def midpoint_section():
@@ -187,12 +218,12 @@ def no_fit_reason(values):
 ASYMPTOTIC_ORDER = 3.0  # above it an observed order is not that of a first/second-order scheme
 
 
-def paper_scheme_convergence(rows, y_p, u_p):
+def paper_scheme_convergence(rows, y_p, u_p, scheme="the paper's scheme"):
     """RESULTS lines: observed order and Richardson extrapolation of y(30) and u_y(30) from
-    :func:`paper_scheme_fits`."""
+    :func:`paper_scheme_fits` (``rows``: the runs of one scheme, named ``scheme``)."""
     same, fits = paper_scheme_fits(rows)
     if not same:
-        return ["", "Observed order: no three resolutions of the paper's scheme made with one code "
+        return ["", f"Observed order: no three resolutions of {scheme} made with one code "
                 "version yet (" + ", ".join(f"d/dp {r['resolution']:g} at {code_of(r)}"
                                              for r in rows if "uy30" in r) + ")."]
     out = [""]
@@ -268,14 +299,21 @@ def paper_resolution_lines(rows, imp_rows):
     out = ["", f"d/dp = 18, the paper's resolution ({r18['n_particles']} particles with the walls; "
            "the paper counts 62230), with the paper's explicit scheme: `python "
            "experiments/sdd/run.py production --res 18 --scheme paper` (checkpointed every 100 "
-           f"steps, `--resume`), run on 2026-12-21 at {code_of(r18)}: {r18['steps']} steps "
-           f"(mean dt {r18['mean_dt']:.5f} from the step control of eq 18), "
+           f"steps, `--resume`), run at {code_of(r18)}{RUN_CONDITIONS.get(code_of(r18), '')}: "
+           f"{r18['steps']} steps (mean dt {r18['mean_dt']:.5f} from the step control of eq 18), "
            f"**{r18['wall_seconds']:.0f} s** on the 2 cores "
            f"({r18['wall_seconds'] / r18['steps']:.2f} s per step, checkpoints and frames "
-           "included; the machine otherwise idle but for 3 min of test files near the start, "
-           "with hypervisor steal time of up to a third of the CPU at times, so an upper bound)."
-           f" Largest settling speed {top:.4f}, {100 * (top - u_g) / u_g:+.2f} % from Glowinski "
-           f"et al.'s plateau {u_g:.4f}."]
+           f"included). Largest settling speed {top:.4f}, {100 * (top - u_g) / u_g:+.2f} % from "
+           f"Glowinski et al.'s plateau {u_g:.4f}."]
+    old, _ = load(EXPLICIT_18_BEFORE)
+    if old is not None and "uy30" in old:
+        dy, du = trajectory_difference(EXPLICIT_18_BEFORE, r18["tag"])
+        out[-1] += (f" The same run at {code_of(old)}{RUN_CONDITIONS.get(code_of(old), '')}, "
+                    f"before the rigid-body fix 665a1e1 and the adaptive preconditioner (kept as "
+                    f"results/{EXPLICIT_18_BEFORE}.*): {old['wall_seconds']:.0f} s in "
+                    f"{old['steps']} steps ({old['wall_seconds'] / r18['wall_seconds']:.2f}x "
+                    f"the time), y(30) {old['y30']:.4f} and u_y(30) {old['uy30']:.5f}; the two "
+                    f"trajectories agree to {dy:.1e} in y and {du:.1e} in u_y.")
     if i18 is not None:
         _, di = load(i18["tag"])
         t = np.linspace(0.5, 30.0, 300)
@@ -286,8 +324,8 @@ def paper_resolution_lines(rows, imp_rows):
                     f"{r18['wall_seconds'] / i18['wall_seconds']:.1f}x less; its trajectory lies "
                     f"within {dy.max():.4f} in y and {du.max():.4f} in u_y of the explicit one "
                     f"over t = 0.5-30 ({abs(r18['y30'] - i18['y30']):.4f} and "
-                    f"{abs(r18['uy30'] - i18['uy30']):.4f} at t = 30). Issue 15's target for the "
-                    "faster of the two, 15 min (900 s), is not met.")
+                    f"{abs(r18['uy30'] - i18['uy30']):.4f} at t = 30). "
+                    + target_sentence(min((r18, i18), key=lambda r: r["wall_seconds"])["tag"]))
     return out
 
 
@@ -503,8 +541,10 @@ def main():
             du = max(abs(e["uy30"] - n["uy30"]) for e, n in pairs)
             dy = max(abs(e["y30"] - n["y30"]) for e, n in pairs)
             lines[-1] += (f" The reruns reproduce them to {du:.1e} in u_y(30) and {dy:.1e} in "
-                          "y(30): the solver changes between the versions did not move these "
-                          "values, so their non-monotone sequence in d/dp belongs to the scheme.")
+                          "y(30)" + (": the solver changes between the versions moved these "
+                                     "values by less than 0.3 % of u_y, well below the spread "
+                                     "between resolutions." if du < 1e-3 else
+                                     ", the effect of the solver changes between the versions."))
     lines += paper_scheme_convergence(rows, y_p, u_p)
     old_rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(COMP, "res*_whm_V100.json")))]
     if old_rows:
@@ -527,10 +567,11 @@ def main():
                   "Crank-Nicolson viscous predictor (README, Numerical choices): the viscous limit "
                   "leaves eq (18), so the step follows the advective (CFL) and force limits and "
                   "the step count grows only as d/dp. `python experiments/sdd/run.py implicit` "
-                  "(d/dp 6, 8) and `python experiments/sdd/run.py production --res 18 "
-                  "--viscous-time implicit [--resume]`. The wall times were measured while the "
-                  "2 cores also ran other jobs (the test suite, other experiments), so they are "
-                  "upper bounds. The d/dp 18 row is the run of 2026-12-18 at b26d4f4 (the "
+                  "(d/dp 6, 8, 11) and `python experiments/sdd/run.py production --res 18 "
+                  "--viscous-time implicit [--resume]`. The rows are the runs at 64bbd9b "
+                  "(2026-12-22, one after the other, the 2 cores otherwise idle but for a few "
+                  "seconds of plotting at nice 19). History of the d/dp 18 run: at b26d4f4 on "
+                  "2026-12-18 (the "
                   "multigrid-preconditioned PPE, `cg_precond=auto`, and the row-layout pair sums; "
                   "for about 20 of its 50 min the 2 cores also ran 3-D notebook runs and test "
                   "files): 3030 s against 8527 s for the same run at e78574f on 2026-12-16 "
@@ -544,18 +585,27 @@ def main():
                   "results/res18_whm_V100_implicit_b26d4f4.*); the two trajectories agree to "
                   "1.0e-3 in y and 2.8e-4 in u_y at every step, y(30) 7.0127 against 7.0135 and "
                   "u_y(30) -0.35280 against -0.35281."
-                  + rerun_sentence("res18_whm_V100_implicit", RERUN_18, "2026-12-22",
+                  + rerun_sentence(IMPLICIT_18_3EABDA7, RERUN_18, "2026-12-22",
                                    "the adaptive preconditioner and the row sums as contractions "
                                    "with ones; the 2 cores otherwise idle")
                   + " " + RERUN_18_NOTE
-                  + rerun_sentence("res18_whm_V100_implicit", RERUN_18_BOUNDED, "2026-12-22",
+                  + rerun_sentence(IMPLICIT_18_3EABDA7, RERUN_18_BOUNDED, "2026-12-22",
                                    "with the shift of eq (20) bounded by shift_cap = 0.05 r_av "
                                    "in this scheme too, jsph.step.shift_bound; the adaptive "
                                    "preconditioner; the 2 cores otherwise idle")
                   + " The code before the adaptive preconditioner ran the 80k channel about 1.4x "
                   "faster on 2026-12-22 than on 2026-12-21 (README, Speed), so part of that "
                   "ratio is the machine, not the code."
-                  + " " + target_sentence(RERUN_18_BOUNDED), "",
+                  + rerun_sentence(RERUN_18_BOUNDED, "res18_whm_V100_implicit", "2026-12-22",
+                                   "the code of the explicit d/dp 18 rerun above and of the "
+                                   "d/dp 6, 8, 11 rows; its solver changes since b76190e (the "
+                                   "Jacobi branch calling jacobi_preconditioner, the diagnostic "
+                                   "count under lax.cond) leave the trajectory as it was, so "
+                                   "the difference in wall time is the machine's; the 2 cores "
+                                   "otherwise idle",
+                                   base_note=" of the b76190e run")
+                  + " " + target_sentence(fastest_complete(
+                      ["res18_whm_V100_implicit", RERUN_18_BOUNDED])), "",
                   "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop "
                   "| u_y(30) | paper u_y | u_y error | explicit u_y(30), same d/dp |",
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -564,14 +614,17 @@ def main():
             if "uy30" not in r:
                 continue
             e = expl.get(r["resolution"])
-            earlier, _ = load(f"{r['tag']}_b26d4f4")
-            wall = f"{r['wall_seconds']:.0f}" + (
-                f" ({earlier['wall_seconds']:.0f} at b26d4f4)" if earlier else "")
+            before = [(sfx[1:].replace("_", " "), load(f"{r['tag']}{sfx}")[0])
+                      for sfx in IMPLICIT_HISTORY]  # label: the suffix, e.g. 'jacobi e78574f'
+            before = [(lab, b) for lab, b in before if b is not None and "uy30" in b]
+            wall = f"{r['wall_seconds']:.0f}" + (" (" + "; ".join(
+                f"{lab}: {b['wall_seconds']:.0f}" for lab, b in before) + ")" if before else "")
             lines.append(f"| {r['resolution']:g} | {r['n_particles']} | {r['steps']} | "
                          f"{wall} | {r['y30']:.4f} | {y_p} | "
-                         f"{100 * (r['y30'] - y_p) / drop:+.1f} % | {r['uy30']:.4f} | {u_p} | "
-                         f"{100 * (r['uy30'] - u_p) / abs(u_p):+.1f} % | "
+                         f"{100 * (r['y30'] - y_p) / drop:+.2f} % | {r['uy30']:.4f} | {u_p} | "
+                         f"{100 * (r['uy30'] - u_p) / abs(u_p):+.2f} % | "
                          + (f"{e['uy30']:.4f} |" if e else "not run |"))
+        lines += paper_scheme_convergence(imp_rows, y_p, u_p, "the implicit viscous step")
     lines += ["", "![resolution](sdd_resolution.png)", ""]
     lines += bottom_section()
     # table 1 with the default (hybrid) operator, as one batched sweep per scheme (table1_sweep.py)
@@ -753,6 +806,10 @@ def main():
     same, fits = paper_scheme_fits(rows)
     if same:
         metrics += convergence_metrics(same, fits, "paper scheme", src, code=code_of(same[-1]))
+    same, fits = paper_scheme_fits(imp_rows)
+    if same:
+        metrics += convergence_metrics(same, fits, "implicit viscous step", src,
+                                       code=code_of(same[-1]))
     if len(mid_rows) == 3:
         hs = [1.0 / r["resolution"] for r in mid_rows]
         mid_fits = {k: summary.richardson(hs, [r[k] for r in mid_rows]) for k in ("uy30", "y30")}

@@ -134,7 +134,7 @@ def main(argv=None):
                 resume=a.resume, checkpoint_every=4, scheme=a.scheme)
         return 0
     if a.what in ("implicit", "all"):  # the implicit viscous step at the resolution-study sizes
-        for r in (6.0, 8.0):
+        for r in (6.0, 8.0, 11.0):
             one_run(f"res{r:g}_whm_V100_implicit", r, 100, viscous_time="implicit", scheme="paper")
     if a.what in ("resolution", "all"):
         for r in (6.0, 7.0, 8.0):

@@ -8,6 +8,9 @@ the presets use c_r = 4 (DDD1, minimum gap 0.68 dp) and 64 (DDD2, 0.53 dp), meas
 (experiments/ddd); c_r = 0.5 let the DDD2 discs overlap by 1.1 dp.
 A small horizontal offset of the upper disc (guess, 0.02 d) breaks the left-right symmetry so that
 tumbling does not depend on roundoff.
+The presets, as the paper, have no body-wall force (wall_repulsion = 0): once the DDD2 discs reach
+the bottom (t of about 20-24) they overlap it, and at d/dp 11 a squeezed fluid particle left the box
+at t = 24.4. With wall_repulsion = 256 that run reached its t = 26 (64 did not); experiments/ddd.
 """
 
 from __future__ import annotations
