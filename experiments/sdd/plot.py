@@ -516,8 +516,10 @@ def main():
     fig.savefig(os.path.join(HERE, "sdd_resolution.png"), dpi=120)
     plt.close(fig)
     lines += ["## Resolution study, the paper's scheme (WHM, V = 100)", "",
-              "`jsph.config.paper_numerics()` (first-order step, zero-gradient walls; the defaults "
-              "when these runs were made; `run.py ... --scheme paper`).", "",
+              "`jsph.config.paper_numerics()` (first-order step, zero-gradient walls, as in the "
+              "paper; `run.py production --res R --scheme paper`). Wall times: the runs at "
+              "64bbd9b were made on 2026-12-22 one after the other, the 2 cores otherwise idle "
+              "but for a few seconds of plotting at nice 19.", "",
               "| d/dp | particles | steps to t=30 | wall s | y(30) | paper y | y error / drop | "
               "u_y(30) | paper u_y | u_y error | code |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     drop = 16.0 - 0.5
