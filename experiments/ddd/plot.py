@@ -201,18 +201,13 @@ def contact_section(name, rs):
                    f"{i['n_particles']} | {i['min_gap_over_d']:.4f} | {i['t_min_gap']:.2f} | "
                    f"{low:.3f} | {i['t_end']:.1f} | {'yes' if i.get('stopped') else 'no'} | "
                    f"{without} | {i['steps']} | {i['wall_seconds']:.0f} | {code(i)} |")
-        wall_gap = wall_distance(d, WIDTH[name])
-        near = np.flatnonzero(wall_gap < 2.0 / i["resolution"])
-        t_c = float(d[near[0], 0]) if near.size else float(d[-1, 0])
+        t_c = first_near_wall(d, WIDTH[name], 1.0 / i["resolution"])
         notes += ["", f"d/dp {i['resolution']:g}, c_w {i['wall_repulsion']:g}: a disc first "
                   f"comes within 2 dp of a wall at t = {t_c:.2f}; the closest either disc's "
                   "surface comes to a side wall is "
                   f"{float(np.min(side_distance(d, WIDTH[name]))):.3f} d."]
         if b is not None:
-            bd = b[1]
-            keep = d[:, 0] <= min(t_c, bd[-1, 0])
-            dy = max(float(np.max(np.abs(np.interp(d[keep, 0], bd[:, 0], bd[:, k]) - d[keep, k])))
-                     for k in (1, 2, 5, 6))
+            dy = centre_difference(d, b[1], t_c)
             notes[-1] += (f" Up to then the disc centres lie within {dy:.2g} d of the run "
                           f"without the force (code {code(b[0])}"
                           + ("; another code version, so the difference is not the force's "
@@ -222,13 +217,9 @@ def contact_section(name, rs):
     for (i, d), (j, e) in zip(rows, rows[1:]):  # consecutive c_w at one d/dp, one code
         if i["resolution"] != j["resolution"] or code(i) != code(j):
             continue
-        near = np.flatnonzero(np.minimum(wall_distance(d, WIDTH[name]),
-                                         np.interp(d[:, 0], e[:, 0], wall_distance(
-                                             e, WIDTH[name]))) < 2.0 / i["resolution"])
-        t_c = float(d[near[0], 0]) if near.size else float(d[-1, 0])
-        keep = d[:, 0] <= t_c
-        dx = max(float(np.max(np.abs(np.interp(d[keep, 0], e[:, 0], e[:, k]) - d[keep, k])))
-                 for k in (1, 2, 5, 6))
+        dp = 1.0 / i["resolution"]
+        t_c = min(first_near_wall(d, WIDTH[name], dp), first_near_wall(e, WIDTH[name], dp))
+        dx = centre_difference(d, e, t_c)
         notes += ["", f"c_w {i['wall_repulsion']:g} against {j['wall_repulsion']:g} (d/dp "
                   f"{i['resolution']:g}, one code version): the disc centres agree to {dx:.2g} d "
                   f"up to t = {t_c:.2f}, where a disc first comes within 2 dp of a wall in "
@@ -249,6 +240,21 @@ def side_distance(d, width):
 def wall_distance(d, width):
     """Smallest distance of either disc's surface from any of the side and bottom walls."""
     return np.minimum(side_distance(d, width), np.min(d[:, [2, 6]], axis=1) - 0.5)
+
+
+def first_near_wall(d, width, dp):
+    """The first time a disc's surface comes within 2 dp of a wall (the run's last time if
+    never), from a run's CSV rows ``d``."""
+    near = np.flatnonzero(wall_distance(d, width) < 2.0 * dp)
+    return float(d[near[0], 0]) if near.size else float(d[-1, 0])
+
+
+def centre_difference(d, e, t_max):
+    """Largest difference of either disc centre's x or y between runs ``d`` and ``e`` (CSV rows,
+    ``e`` interpolated to ``d``'s times) up to ``t_max`` and over the times both cover."""
+    keep = d[:, 0] <= min(t_max, e[-1, 0])
+    return max(float(np.max(np.abs(np.interp(d[keep, 0], e[:, 0], e[:, k]) - d[keep, k])))
+               for k in (1, 2, 5, 6))
 
 
 def offset_groups(rs):

@@ -63,8 +63,8 @@ def rerun_sentence(base_tag, rerun_tag, when, what, base_note=""):
     steps against the base run's (``base_note`` says which run that is), and the largest
     differences of the two trajectories (y, u_y; the rerun interpolated to the base run's
     times); '' when either is missing."""
-    base, bd = load(base_tag)
-    new, nd = load(rerun_tag)
+    base, _ = load(base_tag)
+    new, _ = load(rerun_tag)
     if base is None or new is None:
         return ""
     if new.get("stopped"):
@@ -542,11 +542,11 @@ def main():
         if pairs:
             du = max(abs(e["uy30"] - n["uy30"]) for e, n in pairs)
             dy = max(abs(e["y30"] - n["y30"]) for e, n in pairs)
-            lines[-1] += (f" The reruns reproduce them to {du:.1e} in u_y(30) and {dy:.1e} in "
-                          "y(30)" + (": the solver changes between the versions moved these "
-                                     "values by less than 0.3 % of u_y, well below the spread "
-                                     "between resolutions." if du < 1e-3 else
-                                     ", the effect of the solver changes between the versions."))
+            spread = max(n["uy30"] for _, n in pairs) - min(n["uy30"] for _, n in pairs)
+            lines[-1] += (f" The reruns reproduce them to {du:.1e} in u_y(30) "
+                          f"({100 * du / abs(u_p):.2f} % of Table 1's) and {dy:.1e} in y(30), "
+                          "the effect of the solver changes between the versions; the spread of "
+                          f"u_y(30) over these resolutions is {spread:.1e}.")
     lines += paper_scheme_convergence(rows, y_p, u_p)
     old_rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(COMP, "res*_whm_V100.json")))]
     if old_rows:
